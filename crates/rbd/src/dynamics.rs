@@ -165,8 +165,7 @@ fn inertia_times_cross(inertia: &SpatialInertia, v: &Motion) -> Matrix6<f64> {
     let m = inertia.mass;
     let mut x = Matrix6::zeros();
     x.fixed_view_mut::<3, 3>(0, 0).copy_from(&(w * m));
-    x.fixed_view_mut::<3, 3>(0, 3)
-        .copy_from(&(vx * m - hx * w));
+    x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(vx * m - hx * w));
     x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(hx * w));
     x.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&(hx * vx + inertia.rot * w));

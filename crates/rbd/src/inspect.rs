@@ -75,9 +75,9 @@ pub fn evaluate_case<const N: usize>(
         if let Some(chol) = Cholesky::new(m) {
             if ops.compute_lambda(&chol, &j).is_ok() {
                 let ev = nalgebra::SymmetricEigen::new(ops.lambda_inv).eigenvalues;
-                let (lo, hi) = ev
-                    .iter()
-                    .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+                let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                });
                 cond_lambda = Some(hi / lo);
                 lambda = Some(ops.lambda);
                 n3 = Some(*ops.compute_n3(&j));

@@ -171,12 +171,8 @@ pub(crate) fn fill_ee_jdot<const N: usize>(model: &Model<N>, data: &mut Data<N>)
         let s = &data.s[i];
         let sd = &data.sdot[i];
         let lin = sd.lin + sd.ang.cross(&p) + s.ang.cross(&vp);
-        data.jdot
-            .fixed_view_mut::<3, 1>(0, i)
-            .copy_from(&lin);
-        data.jdot
-            .fixed_view_mut::<3, 1>(3, i)
-            .copy_from(&sd.ang);
+        data.jdot.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+        data.jdot.fixed_view_mut::<3, 1>(3, i).copy_from(&sd.ang);
     }
 }
 

@@ -7,8 +7,10 @@
 //! value given in [`LoadOptions::locks`]) and their bodies welded to their
 //! parents, so their mass still counts; a lock on a chain joint removes it
 //! from the chain as well. `<transmission>`, `<gazebo>`, `<ros2_control>` and
-//! other non-kinematic elements are ignored, as are `<dynamics>` and
-//! `<mimic>`.
+//! other non-kinematic elements are ignored, as is `<dynamics>`. A locked
+//! `<mimic>` joint without a value of its own follows its locked master
+//! (`multiplier · master + offset`); a mimic joint in the chain is an
+//! independent joint.
 //!
 //! Every error names the file, the element and the offending value.
 #![deny(missing_docs)]
@@ -276,18 +278,25 @@ pub fn load_model<const N: usize>(
 ///
 /// # Errors
 /// See [`ErrorKind`].
-pub fn chain_from_str(text: &str, file: &str, opts: &LoadOptions) -> Result<LoadedChain, UrdfError> {
+pub fn chain_from_str(
+    text: &str,
+    file: &str,
+    opts: &LoadOptions,
+) -> Result<LoadedChain, UrdfError> {
     let err = |kind: ErrorKind| UrdfError {
         file: file.to_string(),
         kind,
     };
-    let robot = urdf_rs::read_from_string(text).map_err(|e| err(ErrorKind::Parse(e.to_string())))?;
-    build(&robot, opts).map_err(err).map(|(spec, root, locked)| LoadedChain {
-        spec,
-        root,
-        locked,
-        file: file.to_string(),
-    })
+    let robot =
+        urdf_rs::read_from_string(text).map_err(|e| err(ErrorKind::Parse(e.to_string())))?;
+    build(&robot, opts)
+        .map_err(err)
+        .map(|(spec, root, locked)| LoadedChain {
+            spec,
+            root,
+            locked,
+            file: file.to_string(),
+        })
 }
 
 fn check_vec(element: String, v: &[f64; 3]) -> Result<Vector3<f64>, ErrorKind> {
@@ -335,7 +344,9 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia, ErrorKind> {
             ),
         });
     }
-    let tensor = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let tensor = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     let eig = SymmetricEigen::new(tensor).eigenvalues;
     let scale = eig.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
     let min = eig.iter().fold(f64::INFINITY, |a, v| a.min(*v));
@@ -374,12 +385,19 @@ fn joint_kind_name(t: &urdf_rs::JointType) -> &'static str {
 fn is_movable(t: &urdf_rs::JointType) -> bool {
     matches!(
         t,
-        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic
+        urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Prismatic
     )
 }
 
 /// Placement of the child link in the parent link frame at joint value `value`.
-fn joint_transform(origin: &Placement, axis: &Vector3<f64>, t: &urdf_rs::JointType, value: f64) -> Placement {
+fn joint_transform(
+    origin: &Placement,
+    axis: &Vector3<f64>,
+    t: &urdf_rs::JointType,
+    value: f64,
+) -> Placement {
     let motion = match t {
         urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Placement::new(
             nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(*axis), value)
@@ -454,7 +472,10 @@ fn build(robot: &urdf_rs::Robot, opts: &LoadOptions) -> Result<Built, ErrorKind>
         }
         parent_joint[c] = Some(k);
         children[p].push(k);
-        origins.push(pose_to_placement(&format!("joint `{}`", j.name), &j.origin)?);
+        origins.push(pose_to_placement(
+            &format!("joint `{}`", j.name),
+            &j.origin,
+        )?);
         let axis = check_vec(format!("joint `{}` <axis xyz>", j.name), &j.axis.xyz)?;
         if is_movable(&j.joint_type) {
             let n = axis.norm();
@@ -469,7 +490,12 @@ fn build(robot: &urdf_rs::Robot, opts: &LoadOptions) -> Result<Built, ErrorKind>
             axes.push(axis);
         }
         let l = &j.limit;
-        for (name, v) in [("lower", l.lower), ("upper", l.upper), ("effort", l.effort), ("velocity", l.velocity)] {
+        for (name, v) in [
+            ("lower", l.lower),
+            ("upper", l.upper),
+            ("effort", l.effort),
+            ("velocity", l.velocity),
+        ] {
             if v.is_nan() {
                 return Err(ErrorKind::NonFinite {
                     element: format!("joint `{}` <limit {name}>", j.name),
@@ -479,7 +505,9 @@ fn build(robot: &urdf_rs::Robot, opts: &LoadOptions) -> Result<Built, ErrorKind>
         }
     }
     // Root and cycles.
-    let roots: Vec<usize> = (0..robot.links.len()).filter(|&k| parent_joint[k].is_none()).collect();
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&k| parent_joint[k].is_none())
+        .collect();
     if roots.is_empty() {
         return Err(ErrorKind::Cycle {
             links: robot.links.iter().map(|l| l.name.clone()).collect(),
@@ -555,9 +583,45 @@ fn build(robot: &urdf_rs::Robot, opts: &LoadOptions) -> Result<Built, ErrorKind>
         let j = &robot.joints[jk];
         on_path[jk] && is_movable(&j.joint_type) && !lock_value.contains_key(j.name.as_str())
     };
+    // Values of the locked joints: the --lock value, else 0; a <mimic> joint
+    // without a value of its own follows its locked master
+    // (multiplier * master + offset).
+    let mut locked_value: HashMap<&str, f64> = HashMap::new();
+    for (jk, j) in robot.joints.iter().enumerate() {
+        if !is_movable(&j.joint_type) || is_chain(jk) {
+            continue;
+        }
+        if let Some(v) = lock_value.get(j.name.as_str()) {
+            locked_value.insert(j.name.as_str(), *v);
+        } else if j.mimic.is_none() {
+            locked_value.insert(j.name.as_str(), 0.0);
+        }
+    }
+    for _ in 0..robot.joints.len() {
+        let mut changed = false;
+        for (jk, j) in robot.joints.iter().enumerate() {
+            if !is_movable(&j.joint_type)
+                || is_chain(jk)
+                || locked_value.contains_key(j.name.as_str())
+            {
+                continue;
+            }
+            if let Some(m) = &j.mimic {
+                if let Some(master) = locked_value.get(m.joint.as_str()) {
+                    let v = m.multiplier.unwrap_or(1.0) * master + m.offset.unwrap_or(0.0);
+                    locked_value.insert(j.name.as_str(), v);
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
     // Walk the tree from the root, assigning every link to a body.
     // Chain joints are numbered in path order, i.e. depth order from the root.
-    let mut link_body: Vec<(usize, Placement)> = vec![(0, Placement::identity()); robot.links.len()];
+    let mut link_body: Vec<(usize, Placement)> =
+        vec![(0, Placement::identity()); robot.links.len()];
     let mut joints: Vec<JointSpec> = Vec::new();
     let mut locked: Vec<(String, f64)> = Vec::new();
     let mut order = vec![root];
@@ -600,7 +664,8 @@ fn build(robot: &urdf_rs::Robot, opts: &LoadOptions) -> Result<Built, ErrorKind>
                 link_body[c] = (joints.len(), Placement::identity());
             } else {
                 let value = if is_movable(&j.joint_type) {
-                    let v = lock_value.get(j.name.as_str()).copied().unwrap_or(0.0);
+                    // A mimic joint whose master is in the chain cannot follow it: 0.
+                    let v = locked_value.get(j.name.as_str()).copied().unwrap_or(0.0);
                     locked.push((j.name.clone(), v));
                     v
                 } else {

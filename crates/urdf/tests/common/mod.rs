@@ -52,8 +52,10 @@ pub struct Report {
 
 impl Report {
     fn record(&mut self, field: &str, err: f64, case: usize, tol: f64, failures: &mut Vec<String>) {
-        if !(err <= tol) {
-            failures.push(format!("case {case} field {field}: error {err:e} > {tol:e}"));
+        if err.is_nan() || err > tol {
+            failures.push(format!(
+                "case {case} field {field}: error {err:e} > {tol:e}"
+            ));
         }
         match self.worst.iter_mut().find(|(f, _, _)| f == field) {
             Some(w) if err > w.1 => {
@@ -95,7 +97,11 @@ pub fn check_fixture<const N: usize>(fixture: &str) -> Report {
         .map(|v| v.as_str().expect("name"))
         .collect();
     assert_eq!(
-        model.joint_names().iter().map(String::as_str).collect::<Vec<_>>(),
+        model
+            .joint_names()
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
         names,
         "joint order"
     );
@@ -126,10 +132,17 @@ pub fn check_fixture<const N: usize>(fixture: &str) -> Report {
             tol,
         );
         let qdd = out.qdd_aba.expect("M positive definite");
-        rec("qdd_aba", rel_err(&dm(&qdd), &col(&vector(&r["qdd_aba"]))), tol);
+        rec(
+            "qdd_aba",
+            rel_err(&dm(&qdd), &col(&vector(&r["qdd_aba"]))),
+            tol,
+        );
         rec(
             "ee_pose.position",
-            rel_err(&dm(&out.ee_position), &col(&vector(&r["ee_pose"]["position"]))),
+            rel_err(
+                &dm(&out.ee_position),
+                &col(&vector(&r["ee_pose"]["position"])),
+            ),
             tol,
         );
         rec(

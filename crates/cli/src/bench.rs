@@ -1,0 +1,222 @@
+//! `impedance bench dynamics`: median time per call of each algorithm.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::Args;
+use impedance_rbd::{
+    all_terms, coriolis_matrix, crba, ee_jacobian, ee_jdot_qd, forward_dynamics,
+    forward_kinematics, gravity, nonlinear_effects, rnea, JointKind, Model, OpSpace,
+};
+use impedance_urdf::LoadedChain;
+use nalgebra::{Cholesky, SVector};
+use serde_json::{json, Map, Value};
+
+use crate::robot::{load, with_dof, SplitMix};
+use crate::RobotArgs;
+
+/// Arguments of `impedance bench dynamics`.
+#[derive(Args, Debug)]
+pub struct DynamicsArgs {
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// Print `{"robot": ..., "ns": {...}}` instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Number of random configurations the calls cycle through.
+pub const N_CONFIGS: usize = 64;
+
+/// Random states within the joint limits (±π, or ±0.5 m, where a joint has
+/// none), velocities and accelerations in ±1.5 and ±3.
+pub fn random_states<const N: usize>(model: &Model<N>, seed: u64) -> Vec<[SVector<f64, N>; 3]> {
+    let mut rng = SplitMix(seed);
+    let kinds = model.joint_kinds();
+    (0..N_CONFIGS)
+        .map(|_| {
+            let q = SVector::<f64, N>::from_fn(|i, _| {
+                let l = &model.limits()[i];
+                let span = if kinds[i] == JointKind::Prismatic {
+                    0.5
+                } else {
+                    std::f64::consts::PI
+                };
+                let lo = if l.lower.is_finite() { l.lower } else { -span };
+                let hi = if l.upper.is_finite() { l.upper } else { span };
+                rng.range(lo, hi)
+            });
+            let qd = SVector::<f64, N>::from_fn(|_, _| rng.range(-1.5, 1.5));
+            let qdd = SVector::<f64, N>::from_fn(|_, _| rng.range(-3.0, 3.0));
+            [q, qd, qdd]
+        })
+        .collect()
+}
+
+/// Median over repeated batches of the time per call of `f(k)`, in ns.
+pub fn median_ns(mut f: impl FnMut(usize)) -> f64 {
+    // Warm up and calibrate a batch of about 0.2 ms.
+    let t = Instant::now();
+    let mut calls = 0;
+    while t.elapsed().as_micros() < 20_000 {
+        f(calls % N_CONFIGS);
+        calls += 1;
+    }
+    let per_call = t.elapsed().as_nanos() as f64 / calls as f64;
+    let batch = ((200_000.0 / per_call) as usize).clamp(N_CONFIGS, 1 << 22);
+    let mut samples: Vec<f64> = (0..41)
+        .map(|r| {
+            let t = Instant::now();
+            for k in 0..batch {
+                f((r * batch + k) % N_CONFIGS);
+            }
+            t.elapsed().as_nanos() as f64 / batch as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+/// Times every algorithm; names as in `impedance bench dynamics --json`.
+pub fn time_dynamics<const N: usize>(model: &Model<N>) -> Vec<(&'static str, f64)> {
+    let states = random_states(model, 20_240_601);
+    let mut data = model.make_data();
+    let mut out = Vec::new();
+    let mut ops = OpSpace::<N>::default();
+    let taus: Vec<SVector<f64, N>> = states
+        .iter()
+        .map(|[q, _, _]| *gravity(model, &mut data, q))
+        .collect();
+    out.push((
+        "fk",
+        median_ns(|k| {
+            forward_kinematics(model, &mut data, &states[k][0]);
+            black_box(&data.o_m_ee);
+        }),
+    ));
+    out.push((
+        "jacobian",
+        median_ns(|k| {
+            black_box(ee_jacobian(model, &mut data, &states[k][0]));
+        }),
+    ));
+    out.push((
+        "jdot_qd",
+        median_ns(|k| {
+            black_box(ee_jdot_qd(model, &mut data, &states[k][0], &states[k][1]));
+        }),
+    ));
+    out.push((
+        "rnea",
+        median_ns(|k| {
+            let [q, qd, qdd] = &states[k];
+            black_box(rnea(model, &mut data, q, qd, qdd));
+        }),
+    ));
+    out.push((
+        "gravity",
+        median_ns(|k| {
+            black_box(gravity(model, &mut data, &states[k][0]));
+        }),
+    ));
+    out.push((
+        "nle",
+        median_ns(|k| {
+            black_box(nonlinear_effects(
+                model,
+                &mut data,
+                &states[k][0],
+                &states[k][1],
+            ));
+        }),
+    ));
+    out.push((
+        "crba",
+        median_ns(|k| {
+            black_box(crba(model, &mut data, &states[k][0]));
+        }),
+    ));
+    out.push((
+        "coriolis",
+        median_ns(|k| {
+            black_box(coriolis_matrix(
+                model,
+                &mut data,
+                &states[k][0],
+                &states[k][1],
+            ));
+        }),
+    ));
+    out.push((
+        "forward_dynamics",
+        median_ns(|k| {
+            let _ = black_box(forward_dynamics(
+                model,
+                &mut data,
+                &states[k][0],
+                &states[k][1],
+                &taus[k],
+            ));
+        }),
+    ));
+    out.push((
+        "lambda",
+        median_ns(|k| {
+            let q = &states[k][0];
+            let m = *crba(model, &mut data, q);
+            let j = *ee_jacobian(model, &mut data, q);
+            if let Some(ch) = Cholesky::new(m) {
+                let _ = black_box(ops.compute_lambda(&ch, &j));
+            }
+        }),
+    ));
+    out.push((
+        "n3",
+        median_ns(|k| {
+            let q = &states[k][0];
+            let m = *crba(model, &mut data, q);
+            let j = *ee_jacobian(model, &mut data, q);
+            if let Some(ch) = Cholesky::new(m) {
+                if ops.compute_lambda(&ch, &j).is_ok() {
+                    black_box(ops.compute_n3(&j));
+                }
+            }
+        }),
+    ));
+    out.push((
+        "all_terms",
+        median_ns(|k| {
+            all_terms(model, &mut data, &states[k][0], &states[k][1]);
+            black_box(&data);
+        }),
+    ));
+    out
+}
+
+fn bench_n<const N: usize>(chain: &LoadedChain) -> Result<(String, Vec<(&'static str, f64)>)> {
+    let model: Model<N> = chain.into_model()?;
+    Ok((model.name().to_string(), time_dynamics(&model)))
+}
+
+/// Runs `impedance bench dynamics`.
+pub fn run_dynamics(args: &DynamicsArgs) -> Result<()> {
+    let chain = load(&args.robot)?;
+    let (robot, times) = with_dof!(chain.dof(), bench_n(&chain))?;
+    if args.json {
+        let ns: Map<String, Value> = times
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), json!((v * 10.0).round() / 10.0)))
+            .collect();
+        println!("{}", json!({"robot": robot, "dof": chain.dof(), "ns": ns}));
+    } else {
+        println!(
+            "{robot} ({} joints): median ns per call over {N_CONFIGS} random states",
+            chain.dof()
+        );
+        for (k, v) in &times {
+            println!("  {k:<18} {v:>9.1}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,242 @@
+//! Malformed or unsupported URDFs: each yields an error naming the file, the
+//! element and the value, never a panic.
+
+use impedance_urdf::{chain_from_str, ErrorKind, LoadOptions, UrdfError};
+
+const INERTIAL: &str = r#"<inertial><origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="1.0"/>
+  <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>"#;
+
+/// A two-joint arm with hooks to break it.
+fn arm(joint2: &str, link2_inertial: &str, extra: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="arm">
+  <link name="base"/>
+  <link name="l1">{INERTIAL}</link>
+  <link name="l2">{link2_inertial}</link>
+  <joint name="j1" type="revolute">
+    <origin xyz="0 0 0.3" rpy="0 0 0"/><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>
+  {joint2}
+  {extra}
+</robot>"#
+    )
+}
+
+fn good_joint2() -> &'static str {
+    r#"<joint name="j2" type="revolute">
+    <origin xyz="0 0 0.4" rpy="0 0 0"/><parent link="l1"/><child link="l2"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>"#
+}
+
+fn load(xml: &str, ee: &str) -> Result<usize, UrdfError> {
+    chain_from_str(xml, "arm.urdf", &LoadOptions::new(ee)).map(|c| c.dof())
+}
+
+fn expect_err(xml: &str, ee: &str) -> (ErrorKind, String) {
+    let e = load(xml, ee).expect_err("must be rejected");
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("arm.urdf: "),
+        "message names the file: {msg}"
+    );
+    (e.kind, msg)
+}
+
+#[test]
+fn the_good_arm_loads() {
+    assert_eq!(
+        load(&arm(good_joint2(), INERTIAL, ""), "l2").expect("loads"),
+        2
+    );
+    assert_eq!(
+        load(&arm(good_joint2(), INERTIAL, ""), "l1").expect("loads"),
+        1
+    );
+}
+
+#[test]
+fn missing_parent_link() {
+    let j = good_joint2().replace(r#"<parent link="l1"/>"#, r#"<parent link="nowhere"/>"#);
+    let (kind, msg) = expect_err(&arm(&j, INERTIAL, ""), "l2");
+    assert!(
+        matches!(
+            kind,
+            ErrorKind::MissingLink {
+                field: "parent",
+                ..
+            }
+        ),
+        "{msg}"
+    );
+    assert!(msg.contains("j2") && msg.contains("nowhere"), "{msg}");
+}
+
+#[test]
+fn missing_child_link() {
+    let j = good_joint2().replace(r#"<child link="l2"/>"#, r#"<child link="ghost"/>"#);
+    let (kind, msg) = expect_err(&arm(&j, INERTIAL, ""), "l1");
+    assert!(
+        matches!(kind, ErrorKind::MissingLink { field: "child", .. }),
+        "{msg}"
+    );
+    assert!(msg.contains("j2") && msg.contains("ghost"), "{msg}");
+}
+
+#[test]
+fn missing_parent_element() {
+    let j = good_joint2().replace(r#"<parent link="l1"/>"#, "");
+    let (kind, msg) = expect_err(&arm(&j, INERTIAL, ""), "l2");
+    assert!(matches!(kind, ErrorKind::Parse(_)), "{msg}");
+    assert!(msg.contains("parent"), "{msg}");
+}
+
+#[test]
+fn cycle() {
+    // l1 -> l2 -> l1 with base still a root: l1 gets two parents.
+    let extra = r#"<joint name="j3" type="fixed"><parent link="l2"/><child link="l1"/></joint>"#;
+    let (kind, msg) = expect_err(&arm(good_joint2(), INERTIAL, extra), "l2");
+    assert!(matches!(kind, ErrorKind::MultipleParents { .. }), "{msg}");
+    assert!(msg.contains("l1") && msg.contains("j3"), "{msg}");
+    // A closed loop detached from the root.
+    let extra = r#"<link name="a"/><link name="b"/>
+      <joint name="ja" type="fixed"><parent link="a"/><child link="b"/></joint>
+      <joint name="jb" type="fixed"><parent link="b"/><child link="a"/></joint>"#;
+    let (kind, msg) = expect_err(&arm(good_joint2(), INERTIAL, extra), "l2");
+    assert!(matches!(kind, ErrorKind::Cycle { .. }), "{msg}");
+    assert!(
+        msg.contains("cycle") && msg.contains('a') && msg.contains('b'),
+        "{msg}"
+    );
+}
+
+#[test]
+fn several_roots() {
+    let extra = r#"<link name="floating_thing"/>"#;
+    let (kind, msg) = expect_err(&arm(good_joint2(), INERTIAL, extra), "l2");
+    assert!(matches!(kind, ErrorKind::MultipleRoots { .. }), "{msg}");
+    assert!(msg.contains("floating_thing"), "{msg}");
+}
+
+#[test]
+fn unknown_frame() {
+    let (kind, msg) = expect_err(&arm(good_joint2(), INERTIAL, ""), "tool0");
+    assert!(matches!(kind, ErrorKind::UnknownFrame { .. }), "{msg}");
+    assert!(msg.contains("tool0") && msg.contains("l2"), "{msg}");
+}
+
+#[test]
+fn floating_and_planar_joints() {
+    for t in ["floating", "planar"] {
+        let j = good_joint2().replace(r#"type="revolute""#, &format!(r#"type="{t}""#));
+        let (kind, msg) = expect_err(&arm(&j, INERTIAL, ""), "l2");
+        assert!(matches!(kind, ErrorKind::UnsupportedJoint { .. }), "{msg}");
+        assert!(msg.contains("j2") && msg.contains(t), "{msg}");
+    }
+}
+
+#[test]
+fn negative_mass() {
+    let bad = INERTIAL.replace(r#"<mass value="1.0"/>"#, r#"<mass value="-2.5"/>"#);
+    let (kind, msg) = expect_err(&arm(good_joint2(), &bad, ""), "l2");
+    assert!(matches!(kind, ErrorKind::NegativeMass { .. }), "{msg}");
+    assert!(
+        msg.contains("l2") && msg.contains("-2.5") && msg.contains("mass"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn inertia_not_positive_definite() {
+    // Eigenvalues of [[0.01, 0.02], [0.02, 0.01]] are 0.03 and -0.01.
+    let bad = INERTIAL.replace(r#"ixy="0""#, r#"ixy="0.02""#);
+    let (kind, msg) = expect_err(&arm(good_joint2(), &bad, ""), "l2");
+    assert!(
+        matches!(kind, ErrorKind::InertiaNotPositive { .. }),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("l2") && msg.contains("ixy=0.02") && msg.contains("inertia"),
+        "{msg}"
+    );
+    // A negative principal moment.
+    let bad = INERTIAL.replace(r#"izz="0.01""#, r#"izz="-0.01""#);
+    let (kind, _) = expect_err(&arm(good_joint2(), &bad, ""), "l2");
+    assert!(matches!(kind, ErrorKind::InertiaNotPositive { .. }));
+}
+
+#[test]
+fn nan_in_an_origin() {
+    let j = good_joint2().replace(r#"xyz="0 0 0.4""#, r#"xyz="0 NaN 0.4""#);
+    let (kind, msg) = expect_err(&arm(&j, INERTIAL, ""), "l2");
+    assert!(matches!(kind, ErrorKind::NonFinite { .. }), "{msg}");
+    assert!(
+        msg.contains("j2") && msg.contains("origin xyz") && msg.contains("NaN"),
+        "{msg}"
+    );
+    let j = good_joint2().replace(r#"rpy="0 0 0""#, r#"rpy="0 inf 0""#);
+    let (_, msg) = expect_err(&arm(&j, INERTIAL, ""), "l2");
+    assert!(msg.contains("origin rpy") && msg.contains("inf"), "{msg}");
+    let bad = INERTIAL.replace(r#"xyz="0 0 0.1""#, r#"xyz="nan 0 0.1""#);
+    let (_, msg) = expect_err(&arm(good_joint2(), &bad, ""), "l2");
+    assert!(msg.contains("l2") && msg.contains("inertial"), "{msg}");
+}
+
+#[test]
+fn zero_axis() {
+    let j = good_joint2().replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
+    let (kind, msg) = expect_err(&arm(&j, INERTIAL, ""), "l2");
+    assert!(matches!(kind, ErrorKind::ZeroAxis { .. }), "{msg}");
+}
+
+#[test]
+fn duplicate_names() {
+    let extra = r#"<link name="l1"/>"#;
+    let (kind, msg) = expect_err(&arm(good_joint2(), INERTIAL, extra), "l2");
+    assert!(
+        matches!(
+            kind,
+            ErrorKind::DuplicateName {
+                element: "link",
+                ..
+            }
+        ),
+        "{msg}"
+    );
+}
+
+#[test]
+fn bad_locks() {
+    let xml = arm(good_joint2(), INERTIAL, "");
+    let e = chain_from_str(&xml, "arm.urdf", &LoadOptions::new("l2").lock("nope", 0.1))
+        .expect_err("unknown joint");
+    assert!(e.to_string().contains("nope"), "{e}");
+    let c = chain_from_str(&xml, "arm.urdf", &LoadOptions::new("l2").lock("j2", 0.5))
+        .expect("a lock on a chain joint removes it");
+    assert_eq!(c.dof(), 1);
+    assert_eq!(c.locked, vec![("j2".to_string(), 0.5)]);
+}
+
+#[test]
+fn not_xml() {
+    let (kind, _) = expect_err("this is not xml <", "l2");
+    assert!(matches!(kind, ErrorKind::Parse(_)));
+}
+
+#[test]
+fn dof_mismatch_names_the_chain() {
+    let c = chain_from_str(
+        &arm(good_joint2(), INERTIAL, ""),
+        "arm.urdf",
+        &LoadOptions::new("l2"),
+    )
+    .expect("loads");
+    let e = c.into_model::<7>().expect_err("2 joints, not 7");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("arm.urdf") && msg.contains("base") && msg.contains("l2") && msg.contains('2'),
+        "{msg}"
+    );
+}
