@@ -1,0 +1,1 @@
+//! Flexible-joint robot simulator.
