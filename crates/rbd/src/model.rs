@@ -11,7 +11,7 @@
 //! meaning: frame placements returned by the algorithms are those of the
 //! description.
 
-use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::error::ModelError;
 use crate::spatial::Placement;
@@ -198,18 +198,23 @@ pub struct Model<const N: usize> {
     pub(crate) gravity: Vector3<f64>,
 }
 
-/// Rotation taking `e_z` onto the unit vector `a`.
+/// Rotation taking `e_z` onto the unit vector `a`: for `a·e_z ≥ 0`,
+/// `R = I + [c]× + [c]×² / (1 + cos)` with `c = e_z × a`, `cos = e_z · a`
+/// (no `acos`, so axes close to `z` keep their tilt); otherwise the same
+/// formula for `−a` followed by a half turn about `x`.
 fn align_z_to(a: &Vector3<f64>) -> Matrix3<f64> {
-    let z = Vector3::z();
-    if (a - z).norm() < 1e-15 {
-        return Matrix3::identity();
+    let toward = |b: &Vector3<f64>| {
+        let c = Vector3::z().cross(b);
+        let cos = b.z;
+        let cx = crate::spatial::skew(&c);
+        Matrix3::identity() + cx + cx * cx / (1.0 + cos)
+    };
+    if a.z >= 0.0 {
+        toward(a)
+    } else {
+        let half_turn_x = Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+        toward(&-a) * half_turn_x
     }
-    if (a + z).norm() < 1e-15 {
-        return Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
-    }
-    Rotation3::rotation_between(&z, a)
-        .map(|r| r.into_inner())
-        .unwrap_or_else(|| Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0))
 }
 
 fn finite_placement(p: &Placement) -> bool {

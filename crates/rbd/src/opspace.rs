@@ -69,6 +69,12 @@ impl<const N: usize> OpSpace<N> {
         self.lambda_inv = (a + a.transpose()) * 0.5;
         let chol = Cholesky::new(self.lambda_inv).ok_or(DynamicsError::SingularJacobian)?;
         let l = chol.inverse();
+        // A rank-deficient J can still factorise on round-off pivots: accept
+        // Λ only if it inverts J M⁻¹ Jᵀ to 1e-6.
+        let residual = (l * self.lambda_inv - Matrix6::identity()).abs().max();
+        if residual.is_nan() || residual > 1e-6 {
+            return Err(DynamicsError::SingularJacobian);
+        }
         self.lambda = (l + l.transpose()) * 0.5;
         Ok(&self.lambda)
     }
