@@ -1,0 +1,636 @@
+//! Controller configuration, read from TOML (`deny_unknown_fields`), checked
+//! against the robot into [`Settings`].
+//!
+//! ```toml
+//! law = "passive"              # passive | inertia_shaping | basic
+//! projection = "n3"            # n1 | n2 | n3 | none
+//! orientation = "quaternion"   # quaternion | roll_pitch_yaw
+//! period = 0.001               # s, the Cartesian cycle
+//!
+//! [stiffness]
+//! translational = [4000, 4000, 4000]   # N/m, world axes
+//! rotational = [300, 300, 300]         # N·m/rad
+//! # matrix = [[...6...], ...]          # or a full 6×6 SPD K_d instead
+//!
+//! [damping]
+//! design = "double_diagonalization"    # constant | factorization | double_diagonalization
+//! xi = [0.3, 1.0, 0.3, 0.7, 0.7, 0.7]  # or one number for all axes
+//! # masses = [...]                     # constant design: kg, kg·m² (default: diag Λ at start)
+//!
+//! [nullspace]
+//! stiffness = 50.0                     # K_N, N·m/rad (number or one per joint)
+//! damping = -3.5                       # D_N, N·m·s/rad (may be negative)
+//! q_n = [0, 0, 0, 0, 0, 0, 0]          # rad (default 0)
+//! switch_time = 0.0                    # s, blend when the projection is switched
+//!
+//! [reduced_inertia]                    # M̄ = M + (I + K_T)⁻¹ B
+//! motor_inertia = [3.1, 3.2, 2.01, 1.92, 0.776, 0.391, 0.399]   # B, kg·m²
+//! torque_gain = [4, 4, 4, 4, 4, 4, 4]                          # K_T
+//!
+//! [inertia_shaping]                    # law = "inertia_shaping" only
+//! lambda_d = [5, 5, 5, 0.1, 0.1, 0.1]  # desired Λ_d (diagonal), kg, kg·m²
+//!
+//! [limits]
+//! torque = [176, 176, 100, 100, 100, 38, 38]   # |τ_d| ≤, N·m
+//! torque_rate = 5000.0                         # |dτ_d/dt| ≤, N·m/s
+//!
+//! [smoothing]                          # first-order time constants, s (0 = off)
+//! setpoint = 0.0
+//! stiffness = 0.0                      # also ξ and the null-space gains
+//!
+//! [singularity]
+//! sigma = 0.02       # σ₀: Λ is softened where σ_min(J) < σ₀
+//! damping = 0.05     # δ²: relative ridge on Λ⁻¹ at σ_min(J) = 0
+//! ```
+
+use nalgebra::{Matrix6, SVector, SymmetricEigen, Vector6};
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::damping::DampingDesign;
+use crate::orientation::OrientationError;
+
+/// A bad controller configuration: the key and what is wrong with it.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The TOML does not parse or has an unknown or mistyped key.
+    #[error("{source_name}: {message}")]
+    Toml {
+        /// File (or other source) name.
+        source_name: String,
+        /// The parser's message, which names the key and line.
+        message: String,
+    },
+    /// A vector of the wrong length.
+    #[error("`{key}`: {found} values, {expected} expected")]
+    Length {
+        /// The key.
+        key: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        found: usize,
+    },
+    /// A NaN or infinite value.
+    #[error("`{key}`: non-finite value")]
+    NonFinite {
+        /// The key.
+        key: &'static str,
+    },
+    /// A matrix that must be symmetric positive definite is not.
+    #[error("`{key}` is not symmetric positive definite (smallest eigenvalue {min_eigenvalue:e})")]
+    NotPositiveDefinite {
+        /// The key.
+        key: &'static str,
+        /// Smallest eigenvalue of its symmetric part.
+        min_eigenvalue: f64,
+    },
+    /// A damping ratio the design cannot take.
+    #[error("`damping.xi[{axis}]` = {value}: the {design} design needs {range}")]
+    XiOutOfRange {
+        /// Axis 0..6.
+        axis: usize,
+        /// The value.
+        value: f64,
+        /// The design.
+        design: &'static str,
+        /// The allowed range.
+        range: &'static str,
+    },
+    /// Any other invalid value.
+    #[error("`{key}`: {reason}")]
+    Invalid {
+        /// The key.
+        key: &'static str,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The Cartesian control law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CartesianLaw {
+    /// (19)–(20): `F = Λẍ_d − D ė − K e − C̄ ė − Λ J̇ q̇`, `C̄ = ½ Λ̇`; passive.
+    #[default]
+    Passive,
+    /// (13)/(10): realises `Λ_d ë + D ė + K e = F_ext` with a measured `F_ext`.
+    InertiaShaping,
+    /// `τ = Jᵀ(−K e − D ė) + C q̇ + g`, the common baseline.
+    Basic,
+}
+
+impl CartesianLaw {
+    /// Name as in configs and diagnostics.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CartesianLaw::Passive => "passive",
+            CartesianLaw::InertiaShaping => "inertia_shaping",
+            CartesianLaw::Basic => "basic",
+        }
+    }
+}
+
+/// The null-space projection of the joint-space stiffness torque (14).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Projection {
+    /// No null-space torque.
+    None,
+    /// (15) `N1 = VᵀV = I − J⁺J`, static.
+    N1,
+    /// (17) `N2 = M̄ VᵀV`, dynamically consistent, scaled by `M̄`.
+    N2,
+    /// (18) `N3 = I − Jᵀ Λ J M̄⁻¹`, Khatib's dynamically consistent projector.
+    #[default]
+    N3,
+}
+
+impl Projection {
+    /// Name as in configs and diagnostics.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Projection::None => "none",
+            Projection::N1 => "N1",
+            Projection::N2 => "N2",
+            Projection::N3 => "N3",
+        }
+    }
+}
+
+/// A number for every element, or one value each.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum ScalarOrVector {
+    /// The same value everywhere.
+    Scalar(f64),
+    /// One value per element.
+    Vector(Vec<f64>),
+}
+
+impl ScalarOrVector {
+    fn resolve<const M: usize>(&self, key: &'static str) -> Result<SVector<f64, M>, ConfigError> {
+        let v = match self {
+            ScalarOrVector::Scalar(s) => SVector::<f64, M>::repeat(*s),
+            ScalarOrVector::Vector(v) => {
+                if v.len() != M {
+                    return Err(ConfigError::Length {
+                        key,
+                        expected: M,
+                        found: v.len(),
+                    });
+                }
+                SVector::<f64, M>::from_column_slice(v)
+            }
+        };
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(ConfigError::NonFinite { key });
+        }
+        Ok(v)
+    }
+}
+
+/// `[stiffness]`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessConfig {
+    /// Translational stiffness per world axis, N/m.
+    pub translational: Option<ScalarOrVector>,
+    /// Rotational stiffness per world axis, N·m/rad.
+    pub rotational: Option<ScalarOrVector>,
+    /// A full 6×6 `K_d` instead (row-major).
+    pub matrix: Option<Vec<Vec<f64>>>,
+}
+
+/// `[damping]`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DampingConfig {
+    /// The design.
+    #[serde(default)]
+    pub design: DampingDesign,
+    /// Damping ratios per axis (x, y, z, roll, pitch, yaw).
+    #[serde(default = "default_xi")]
+    pub xi: ScalarOrVector,
+    /// Fixed masses of the constant design.
+    pub masses: Option<Vec<f64>>,
+}
+
+fn default_xi() -> ScalarOrVector {
+    ScalarOrVector::Scalar(0.7)
+}
+
+impl Default for DampingConfig {
+    fn default() -> Self {
+        Self {
+            design: DampingDesign::default(),
+            xi: default_xi(),
+            masses: None,
+        }
+    }
+}
+
+/// `[nullspace]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct NullspaceConfig {
+    /// `K_N`, N·m/rad.
+    pub stiffness: Option<ScalarOrVector>,
+    /// `D_N`, N·m·s/rad; may be negative.
+    pub damping: Option<ScalarOrVector>,
+    /// `q_N`, rad.
+    pub q_n: Option<Vec<f64>>,
+    /// Blend time when the projection is switched, s.
+    pub switch_time: Option<f64>,
+}
+
+/// `[reduced_inertia]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ReducedInertiaConfig {
+    /// Reflected motor inertia `B`, kg·m².
+    pub motor_inertia: Option<ScalarOrVector>,
+    /// Torque-loop gain `K_T`.
+    pub torque_gain: Option<ScalarOrVector>,
+}
+
+/// `[inertia_shaping]`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaShapingConfig {
+    /// Desired Cartesian inertia, diagonal.
+    pub lambda_d: ScalarOrVector,
+}
+
+/// `[limits]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsConfig {
+    /// `|τ_d| ≤`, N·m.
+    pub torque: Option<ScalarOrVector>,
+    /// `|dτ_d/dt| ≤`, N·m/s.
+    pub torque_rate: Option<ScalarOrVector>,
+}
+
+/// `[smoothing]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SmoothingConfig {
+    /// Time constant of the setpoint filter, s.
+    pub setpoint: Option<f64>,
+    /// Time constant of stiffness, ξ and null-space gain changes, s.
+    pub stiffness: Option<f64>,
+}
+
+/// `[singularity]`.
+#[derive(Clone, Debug, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SingularityConfig {
+    /// `σ₀`: below this smallest singular value of `J`, `Λ` is softened.
+    pub sigma: Option<f64>,
+    /// `δ²`: the relative ridge added to `Λ⁻¹` at `σ_min = 0`.
+    pub damping: Option<f64>,
+}
+
+/// The whole controller configuration, as written.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Cartesian law.
+    #[serde(default)]
+    pub law: CartesianLaw,
+    /// Null-space projection.
+    #[serde(default)]
+    pub projection: Projection,
+    /// Orientation error representation.
+    #[serde(default)]
+    pub orientation: OrientationError,
+    /// Cartesian cycle, s.
+    pub period: Option<f64>,
+    /// Stiffness.
+    pub stiffness: StiffnessConfig,
+    /// Damping.
+    #[serde(default)]
+    pub damping: DampingConfig,
+    /// Null space.
+    #[serde(default)]
+    pub nullspace: NullspaceConfig,
+    /// Reduced inertia.
+    #[serde(default)]
+    pub reduced_inertia: ReducedInertiaConfig,
+    /// Inertia shaping.
+    pub inertia_shaping: Option<InertiaShapingConfig>,
+    /// Limits.
+    #[serde(default)]
+    pub limits: LimitsConfig,
+    /// Smoothing.
+    #[serde(default)]
+    pub smoothing: SmoothingConfig,
+    /// Singularity handling.
+    #[serde(default)]
+    pub singularity: SingularityConfig,
+}
+
+impl ControllerConfig {
+    /// Parses TOML text; `source_name` names it in errors.
+    ///
+    /// # Errors
+    /// [`ConfigError::Toml`] with the parser's message (key and line).
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Toml {
+            source_name: source_name.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// From an already parsed TOML value (e.g. a `[controller]` table).
+    ///
+    /// # Errors
+    /// As [`ControllerConfig::from_toml_str`].
+    pub fn from_toml_value(value: &toml::Value, source_name: &str) -> Result<Self, ConfigError> {
+        value
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Toml {
+                source_name: source_name.to_string(),
+                message: e.to_string(),
+            })
+    }
+}
+
+/// The checked configuration for an `N`-joint robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings<const N: usize> {
+    /// Cartesian law.
+    pub law: CartesianLaw,
+    /// Null-space projection.
+    pub projection: Projection,
+    /// Orientation error.
+    pub orientation: OrientationError,
+    /// Cartesian cycle, s.
+    pub period: f64,
+    /// `K_d`, SPD.
+    pub stiffness: Matrix6<f64>,
+    /// Damping design.
+    pub design: DampingDesign,
+    /// ξ per axis.
+    pub xi: Vector6<f64>,
+    /// Fixed masses of the constant design.
+    pub masses: Option<Vector6<f64>>,
+    /// `K_N`.
+    pub k_n: SVector<f64, N>,
+    /// `D_N`.
+    pub d_n: SVector<f64, N>,
+    /// `q_N`.
+    pub q_n: SVector<f64, N>,
+    /// Projection blend time, s.
+    pub switch_time: f64,
+    /// `B`.
+    pub motor_inertia: SVector<f64, N>,
+    /// `K_T`.
+    pub torque_gain: SVector<f64, N>,
+    /// `Λ_d⁻¹` (inertia shaping), diagonal.
+    pub lambda_d_inv: Option<Matrix6<f64>>,
+    /// Torque limit per joint (∞ if none).
+    pub torque_limit: SVector<f64, N>,
+    /// Torque-rate limit per joint (∞ if none).
+    pub torque_rate_limit: SVector<f64, N>,
+    /// Setpoint filter time constant, s.
+    pub setpoint_time: f64,
+    /// Gain filter time constant, s.
+    pub gain_time: f64,
+    /// `σ₀` of the singularity softening.
+    pub singularity_sigma: f64,
+    /// `δ²` of the singularity softening.
+    pub singularity_damping: f64,
+}
+
+fn spd_min_eigenvalue(m: &Matrix6<f64>) -> f64 {
+    let sym = (m + m.transpose()) * 0.5;
+    SymmetricEigen::new(sym)
+        .eigenvalues
+        .iter()
+        .fold(f64::INFINITY, |a, v| a.min(*v))
+}
+
+/// Checks a stiffness matrix: symmetric, finite, positive definite.
+///
+/// # Errors
+/// [`ConfigError::NotPositiveDefinite`] or [`ConfigError::NonFinite`].
+pub fn check_stiffness(k: &Matrix6<f64>, key: &'static str) -> Result<(), ConfigError> {
+    if k.iter().any(|x| !x.is_finite()) {
+        return Err(ConfigError::NonFinite { key });
+    }
+    if (k - k.transpose()).abs().max() > 1e-9 * k.abs().max().max(1.0) {
+        return Err(ConfigError::Invalid {
+            key,
+            reason: "not symmetric".into(),
+        });
+    }
+    let min = spd_min_eigenvalue(k);
+    if min.is_nan() || min <= 0.0 {
+        return Err(ConfigError::NotPositiveDefinite {
+            key,
+            min_eigenvalue: min,
+        });
+    }
+    Ok(())
+}
+
+fn positive_time(v: Option<f64>, key: &'static str, default: f64) -> Result<f64, ConfigError> {
+    let t = v.unwrap_or(default);
+    if !t.is_finite() || t < 0.0 {
+        return Err(ConfigError::Invalid {
+            key,
+            reason: format!("{t} must be a finite non-negative time"),
+        });
+    }
+    Ok(t)
+}
+
+impl ControllerConfig {
+    /// Checks the configuration for an `N`-joint robot.
+    ///
+    /// # Errors
+    /// The first problem found, naming its key.
+    pub fn settings<const N: usize>(&self) -> Result<Settings<N>, ConfigError> {
+        let stiffness = match (
+            &self.stiffness.matrix,
+            &self.stiffness.translational,
+            &self.stiffness.rotational,
+        ) {
+            (Some(m), None, None) => {
+                if m.len() != 6 || m.iter().any(|r| r.len() != 6) {
+                    return Err(ConfigError::Length {
+                        key: "stiffness.matrix",
+                        expected: 6,
+                        found: m.iter().map(Vec::len).find(|&l| l != 6).unwrap_or(m.len()),
+                    });
+                }
+                Matrix6::from_fn(|i, j| m[i][j])
+            }
+            (None, Some(t), Some(r)) => {
+                let t = t.resolve::<3>("stiffness.translational")?;
+                let r = r.resolve::<3>("stiffness.rotational")?;
+                Matrix6::from_diagonal(&Vector6::new(t.x, t.y, t.z, r.x, r.y, r.z))
+            }
+            (Some(_), _, _) => {
+                return Err(ConfigError::Invalid {
+                    key: "stiffness",
+                    reason: "give either `matrix` or `translational` and `rotational`, not both"
+                        .into(),
+                })
+            }
+            _ => {
+                return Err(ConfigError::Invalid {
+                    key: "stiffness",
+                    reason: "needs `translational` and `rotational` (or `matrix`)".into(),
+                })
+            }
+        };
+        check_stiffness(&stiffness, "stiffness")?;
+        let xi = self.damping.xi.resolve::<6>("damping.xi")?;
+        for (axis, &x) in xi.iter().enumerate() {
+            let (ok, range) = match self.damping.design {
+                DampingDesign::Factorization => ((0.0..=1.0).contains(&x), "0 <= xi <= 1"),
+                _ => (x >= 0.0, "xi >= 0"),
+            };
+            if !ok {
+                return Err(ConfigError::XiOutOfRange {
+                    axis,
+                    value: x,
+                    design: self.damping.design.name(),
+                    range,
+                });
+            }
+        }
+        let masses = match &self.damping.masses {
+            None => None,
+            Some(m) => {
+                let v = ScalarOrVector::Vector(m.clone()).resolve::<6>("damping.masses")?;
+                if v.iter().any(|x| *x <= 0.0) {
+                    return Err(ConfigError::Invalid {
+                        key: "damping.masses",
+                        reason: "masses must be positive".into(),
+                    });
+                }
+                Some(v)
+            }
+        };
+        let vec_or = |v: &Option<ScalarOrVector>, key: &'static str, default: f64| {
+            v.as_ref()
+                .map_or(Ok(SVector::<f64, N>::repeat(default)), |v| {
+                    v.resolve::<N>(key)
+                })
+        };
+        let k_n = vec_or(&self.nullspace.stiffness, "nullspace.stiffness", 0.0)?;
+        let d_n = vec_or(&self.nullspace.damping, "nullspace.damping", 0.0)?;
+        let q_n = match &self.nullspace.q_n {
+            None => SVector::zeros(),
+            Some(v) => ScalarOrVector::Vector(v.clone()).resolve::<N>("nullspace.q_n")?,
+        };
+        let motor_inertia = vec_or(
+            &self.reduced_inertia.motor_inertia,
+            "reduced_inertia.motor_inertia",
+            0.0,
+        )?;
+        let torque_gain = vec_or(
+            &self.reduced_inertia.torque_gain,
+            "reduced_inertia.torque_gain",
+            0.0,
+        )?;
+        if motor_inertia.iter().any(|b| *b < 0.0) {
+            return Err(ConfigError::Invalid {
+                key: "reduced_inertia.motor_inertia",
+                reason: "must be >= 0".into(),
+            });
+        }
+        if torque_gain.iter().any(|k| *k < 0.0) {
+            return Err(ConfigError::Invalid {
+                key: "reduced_inertia.torque_gain",
+                reason: "must be >= 0".into(),
+            });
+        }
+        let lambda_d_inv = match (&self.law, &self.inertia_shaping) {
+            (CartesianLaw::InertiaShaping, None) => {
+                return Err(ConfigError::Invalid {
+                    key: "inertia_shaping.lambda_d",
+                    reason: "the inertia_shaping law needs a desired inertia".into(),
+                })
+            }
+            (_, Some(cfg)) => {
+                let l = cfg.lambda_d.resolve::<6>("inertia_shaping.lambda_d")?;
+                if l.iter().any(|x| *x <= 0.0) {
+                    return Err(ConfigError::NotPositiveDefinite {
+                        key: "inertia_shaping.lambda_d",
+                        min_eigenvalue: l.min(),
+                    });
+                }
+                Some(Matrix6::from_diagonal(&l.map(|x| 1.0 / x)))
+            }
+            _ => None,
+        };
+        let limit = |v: &Option<ScalarOrVector>,
+                     key: &'static str|
+         -> Result<SVector<f64, N>, ConfigError> {
+            match v {
+                None => Ok(SVector::repeat(f64::INFINITY)),
+                Some(v) => {
+                    let l = v.resolve::<N>(key)?;
+                    if l.iter().any(|x| *x <= 0.0) {
+                        return Err(ConfigError::Invalid {
+                            key,
+                            reason: "limits must be positive".into(),
+                        });
+                    }
+                    Ok(l)
+                }
+            }
+        };
+        let period = positive_time(self.period, "period", 1e-3)?;
+        if period == 0.0 {
+            return Err(ConfigError::Invalid {
+                key: "period",
+                reason: "must be positive".into(),
+            });
+        }
+        let singularity_sigma = self.singularity.sigma.unwrap_or(0.02);
+        if !(singularity_sigma.is_finite() && singularity_sigma >= 0.0) {
+            return Err(ConfigError::Invalid {
+                key: "singularity.sigma",
+                reason: format!("{singularity_sigma} must be finite and >= 0"),
+            });
+        }
+        let singularity_damping = self.singularity.damping.unwrap_or(0.05);
+        if !(singularity_damping.is_finite() && singularity_damping >= 0.0) {
+            return Err(ConfigError::Invalid {
+                key: "singularity.damping",
+                reason: format!("{singularity_damping} must be finite and >= 0"),
+            });
+        }
+        Ok(Settings {
+            law: self.law,
+            projection: self.projection,
+            orientation: self.orientation,
+            period,
+            stiffness,
+            design: self.damping.design,
+            xi,
+            masses,
+            k_n,
+            d_n,
+            q_n,
+            switch_time: positive_time(self.nullspace.switch_time, "nullspace.switch_time", 0.0)?,
+            motor_inertia,
+            torque_gain,
+            lambda_d_inv,
+            torque_limit: limit(&self.limits.torque, "limits.torque")?,
+            torque_rate_limit: limit(&self.limits.torque_rate, "limits.torque_rate")?,
+            setpoint_time: positive_time(self.smoothing.setpoint, "smoothing.setpoint", 0.0)?,
+            gain_time: positive_time(self.smoothing.stiffness, "smoothing.stiffness", 0.0)?,
+            singularity_sigma,
+            singularity_damping,
+        })
+    }
+}

@@ -1,0 +1,274 @@
+//! Damping designs: the desired damping `D_d` from the Cartesian inertia
+//! `Λ(q)`, the stiffness `K_d` and the requested damping ratios `ξ`, for the
+//! quasi-static error dynamics (22) `Λ ë + D_d ė + K_d e = 0`.
+//!
+//! - [`DampingDesign::Constant`]: `D = diag(2 ξ_i √(k_i m_i))` with fixed
+//!   masses `m_i` (the baseline most controllers use).
+//! - [`DampingDesign::Factorization`] (27): `D = A D_ξ K₁ + K₁ D_ξ A` with the
+//!   symmetric positive definite roots `A A = Λ`, `K₁ K₁ = K_d`.
+//! - [`DampingDesign::DoubleDiagonalization`] (28): `D = 2 Q D_ξ K_d0^½ Qᵀ`
+//!   with `Λ = Q Qᵀ`, `K_d = Q K_d0 Qᵀ`. It is computed here from the
+//!   symmetric eigenproblem `K₁ Λ⁻¹ K₁ = W Σ Wᵀ`: then `Q = K₁ W Σ^-½`,
+//!   `K_d0 = Σ` and `D = 2 (K₁ W) D_ξ Σ^-½ (K₁ W)ᵀ`, which needs neither a
+//!   factorisation of `Λ` nor its inverse (`Λ⁻¹ = J M̄⁻¹ Jᵀ` is at hand).
+//!
+//! **Which ξ goes to which mode (double diagonalization).** The modes
+//! `w = Qᵀ e` are the columns of `Q`, not the Cartesian axes. The requested
+//! `ξ_i` belong to axes. At the first design (and after [`DampingState::reset`]
+//! or a change of `ξ`), column `k` of `W` gives the share `W_ik²` of mode
+//! `k`'s elastic energy `½ eᵀ K_d e` stored along axis `i` (the shares of a
+//! mode sum to 1). Pairs (mode, axis) are taken greedily, largest share
+//! first, each mode and each axis once; mode `k` gets the ξ of its axis.
+//! Afterwards the eigenvectors are tracked continuously from cycle to cycle
+//! (warm-started Jacobi, see [`crate::linalg::WarmEigen`]) and each mode
+//! keeps its ξ, so `D` changes continuously even where the mode directions
+//! turn away from the axes. When all ξ are equal the assignment is moot.
+
+use nalgebra::{Matrix6, Vector6};
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::linalg::WarmEigen;
+
+/// The damping design.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingDesign {
+    /// `diag(2 ξ_i √(k_i m_i))` with fixed masses.
+    Constant,
+    /// Factorization design (27).
+    Factorization,
+    /// Double diagonalization design (28).
+    #[default]
+    #[serde(alias = "double_diag")]
+    DoubleDiagonalization,
+}
+
+impl DampingDesign {
+    /// Name as in configs and diagnostics.
+    pub fn name(&self) -> &'static str {
+        match self {
+            DampingDesign::Constant => "constant",
+            DampingDesign::Factorization => "factorization",
+            DampingDesign::DoubleDiagonalization => "double_diagonalization",
+        }
+    }
+
+    /// Checks the requested damping ratios for this design: finite and
+    /// non-negative, and at most 1 for the factorization design (whose
+    /// derivation assumes `0 ≤ ξ ≤ 1`).
+    ///
+    /// # Errors
+    /// [`DesignError::XiOutOfRange`] naming the axis.
+    pub fn check_xi(&self, xi: &Vector6<f64>) -> Result<(), DesignError> {
+        for (axis, &x) in xi.iter().enumerate() {
+            let ok = match self {
+                DampingDesign::Factorization => (0.0..=1.0).contains(&x),
+                _ => x.is_finite() && x >= 0.0,
+            };
+            if !ok {
+                return Err(DesignError::XiOutOfRange {
+                    axis,
+                    value: x,
+                    design: self.name(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why a damping matrix could not be designed.
+#[derive(Debug, Error, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum DesignError {
+    /// `K_d` has a non-positive eigenvalue.
+    #[error("the stiffness K_d is not positive definite (smallest eigenvalue {min_eigenvalue:e})")]
+    StiffnessNotPositiveDefinite {
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// `Λ` (or `Λ⁻¹`) has a non-positive eigenvalue or non-finite entries.
+    #[error(
+        "the Cartesian inertia is not positive definite (smallest eigenvalue {min_eigenvalue:e})"
+    )]
+    InertiaNotPositiveDefinite {
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
+    /// A damping ratio outside the range of the design.
+    #[error("xi[{axis}] = {value} is outside the range of the {design} design")]
+    XiOutOfRange {
+        /// Axis index 0..6 (x, y, z, roll, pitch, yaw).
+        axis: usize,
+        /// The value.
+        value: f64,
+        /// The design.
+        design: &'static str,
+    },
+}
+
+/// Names of the six Cartesian axes.
+pub const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// Factorization design (27) from the roots `A = Λ^½`, `K₁ = K_d^½` (both
+/// symmetric): `D = A D_ξ K₁ + K₁ D_ξ A`.
+pub fn factorization(a: &Matrix6<f64>, k1: &Matrix6<f64>, xi: &Vector6<f64>) -> Matrix6<f64> {
+    let dxi_k1 = Matrix6::from_fn(|i, j| xi[i] * k1[(i, j)]);
+    let m = a * dxi_k1;
+    m + m.transpose()
+}
+
+/// Double diagonalization (28) from `K₁ = K_d^½` and the eigen-decomposition
+/// `K₁ Λ⁻¹ K₁ = W Σ Wᵀ` (`w` holding `W` and `Σ`), with the damping ratio of
+/// each mode (column of `W`) in `xi_mode`:
+/// `D = 2 (K₁ W) diag(ξ_k / √σ_k) (K₁ W)ᵀ`.
+///
+/// # Errors
+/// [`DesignError::InertiaNotPositiveDefinite`] if some `σ_k ≤ 0`.
+pub fn double_diagonalization(
+    k1: &Matrix6<f64>,
+    w: &WarmEigen<6>,
+    xi_mode: &Vector6<f64>,
+) -> Result<Matrix6<f64>, DesignError> {
+    let (lo, _) = w.extremes();
+    if lo.is_nan() || lo <= 0.0 {
+        return Err(DesignError::InertiaNotPositiveDefinite { min_eigenvalue: lo });
+    }
+    let kw = k1 * w.vectors;
+    let mut scaled = kw;
+    for k in 0..6 {
+        let s = 2.0 * xi_mode[k] / w.values[k].sqrt();
+        scaled.column_mut(k).scale_mut(s);
+    }
+    let d = scaled * kw.transpose();
+    Ok((d + d.transpose()) * 0.5)
+}
+
+/// Greedy assignment of axis damping ratios to modes by energy share; see the
+/// module documentation. `w` has one mode per column. Returns, per mode, the
+/// axis it was given.
+pub fn assign_modes(w: &Matrix6<f64>) -> [usize; 6] {
+    let mut mode_axis = [usize::MAX; 6];
+    let mut axis_taken = [false; 6];
+    for _ in 0..6 {
+        let mut best = (-1.0, 0, 0);
+        for (k, &assigned) in mode_axis.iter().enumerate() {
+            if assigned != usize::MAX {
+                continue;
+            }
+            for (i, &taken) in axis_taken.iter().enumerate() {
+                if taken {
+                    continue;
+                }
+                let share = w[(i, k)] * w[(i, k)];
+                if share > best.0 {
+                    best = (share, k, i);
+                }
+            }
+        }
+        mode_axis[best.1] = best.2;
+        axis_taken[best.2] = true;
+    }
+    mode_axis
+}
+
+/// Run-time state of a damping design: warm-started decompositions and the
+/// mode assignment. Reuse it every cycle; [`DampingState::design`] does not
+/// allocate.
+#[derive(Clone, Debug)]
+pub struct DampingState {
+    /// Eigen-decomposition of `K₁ Λ⁻¹ K₁` (double diagonalization).
+    pub modes: WarmEigen<6>,
+    /// Axis whose ξ each mode carries (double diagonalization).
+    pub mode_axis: [usize; 6],
+    assigned: bool,
+    /// Fixed masses of the constant design (kg, kg·m²); taken from `diag Λ`
+    /// at the first design when not given.
+    pub masses: Option<Vector6<f64>>,
+    /// The last damping matrix designed.
+    pub d: Matrix6<f64>,
+}
+
+impl Default for DampingState {
+    fn default() -> Self {
+        Self {
+            modes: WarmEigen::default(),
+            mode_axis: [0, 1, 2, 3, 4, 5],
+            assigned: false,
+            masses: None,
+            d: Matrix6::zeros(),
+        }
+    }
+}
+
+/// What a design needs from the current cycle.
+pub struct DesignInput<'a> {
+    /// `Λ`, 6×6 (regularised near singularities).
+    pub lambda: &'a Matrix6<f64>,
+    /// `Λ^½` (factorization design).
+    pub lambda_sqrt: &'a Matrix6<f64>,
+    /// `Λ⁻¹` consistent with `lambda`.
+    pub lambda_inv: &'a Matrix6<f64>,
+    /// `K_d`.
+    pub k: &'a Matrix6<f64>,
+    /// `K_d^½`.
+    pub k_sqrt: &'a Matrix6<f64>,
+    /// Requested ξ per axis.
+    pub xi: &'a Vector6<f64>,
+}
+
+impl DampingState {
+    /// Forgets the decompositions, the mode assignment and the constant
+    /// design's masses (unless they were given).
+    pub fn reset(&mut self, keep_masses: bool) {
+        let masses = if keep_masses { self.masses } else { None };
+        *self = Self {
+            masses,
+            ..Self::default()
+        };
+    }
+
+    /// Requests a new mode assignment at the next design (after a change of ξ).
+    pub fn reassign(&mut self) {
+        self.assigned = false;
+    }
+
+    /// Designs `D_d` for this cycle into `self.d`.
+    ///
+    /// # Errors
+    /// [`DesignError::InertiaNotPositiveDefinite`] if `Λ⁻¹` is not positive
+    /// definite; `self.d` then keeps the previous design.
+    pub fn design(
+        &mut self,
+        design: DampingDesign,
+        input: &DesignInput<'_>,
+    ) -> Result<&Matrix6<f64>, DesignError> {
+        match design {
+            DampingDesign::Constant => {
+                let masses = *self.masses.get_or_insert_with(|| input.lambda.diagonal());
+                self.d = Matrix6::from_diagonal(&Vector6::from_fn(|i, _| {
+                    2.0 * input.xi[i] * (input.k[(i, i)] * masses[i]).max(0.0).sqrt()
+                }));
+            }
+            DampingDesign::Factorization => {
+                self.d = factorization(input.lambda_sqrt, input.k_sqrt, input.xi);
+            }
+            DampingDesign::DoubleDiagonalization => {
+                let s = input.k_sqrt * input.lambda_inv * input.k_sqrt;
+                if !self.modes.update(&((s + s.transpose()) * 0.5)) {
+                    return Err(DesignError::InertiaNotPositiveDefinite {
+                        min_eigenvalue: f64::NAN,
+                    });
+                }
+                if !self.assigned {
+                    self.mode_axis = assign_modes(&self.modes.vectors);
+                    self.assigned = true;
+                }
+                let xi_mode = Vector6::from_fn(|k, _| input.xi[self.mode_axis[k]]);
+                self.d = double_diagonalization(input.k_sqrt, &self.modes, &xi_mode)?;
+            }
+        }
+        Ok(&self.d)
+    }
+}

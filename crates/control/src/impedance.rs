@@ -1,0 +1,772 @@
+//! The Cartesian impedance controller: every law of the paper, every
+//! null-space projection and damping design, switchable at run time.
+//!
+//! One cycle ([`ImpedanceController::update`]), from joint state to desired
+//! joint torque, without allocation, I/O or panics:
+//!
+//! 1. model terms at `(q, q̇)`: ee pose, `J`, `J̇`, `J̇ q̇`, `M`, `C`, `C q̇ + g`, `g`;
+//! 2. `M̄ = M + (I + K_T)⁻¹ B`, `Y = M̄⁻¹ Jᵀ`, `Λ⁻¹ = J Y`, the singular
+//!    values of `J` (warm-started one-sided Jacobi), and `Λ` by Cholesky.
+//!    Near a singularity (`σ_min(J) < σ₀`) a ridge relative to the diagonal,
+//!    `Λ⁻¹ + δ²(1 − (σ_min/σ₀)²) diag(Λ⁻¹)`, keeps `Λ`, the damping and the
+//!    torques bounded through the singular configuration; elsewhere `Λ` is
+//!    exact;
+//! 3. pose error `e`, `T`, twist error `ṽ = J q̇ − v_d` (see [`crate::orientation`]);
+//! 4. `D_d` from the damping design (see [`crate::damping`]);
+//! 5. the Cartesian law:
+//!    - passive (19): `F = Λ a_d − D ṽ − Tᵀ K e − ½ Λ̇ ṽ − Λ J̇ q̇`, with
+//!      `Λ̇ = −Λ (J̇ Y + Yᵀ J̇ᵀ − Yᵀ (C + Cᵀ) Y) Λ` (from `dM̄/dt = C + Cᵀ`);
+//!    - inertia shaping (13): `F = Λ a_d − Λ Λ_d⁻¹ (D ṽ + Tᵀ K e) + (Λ Λ_d⁻¹ − I) F_ext − Λ J̇ q̇`;
+//!    - basic: `F = −Tᵀ K e − D ṽ`;
+//! 6. (20)/(14): `τ_d = Jᵀ (F + F_cmd) + C q̇ + g + N τ_N`, `τ_N = −K_N (q − q_N) − D_N q̇`,
+//!    `N ∈ {N1, N2, N3}` applied to the vector (no projector matrix is formed);
+//! 7. torque saturation and rate limit; diagnostics.
+//!
+//! A non-finite input, or a failure inside the cycle, yields gravity
+//! compensation of the last finite `q`, flagged and counted; never a NaN.
+
+use nalgebra::{Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
+
+use impedance_rbd::{all_terms_with_coriolis, gravity, Data, Model, Placement};
+
+use crate::config::{CartesianLaw, ConfigError, ControllerConfig, Projection, Settings};
+use crate::damping::{DampingDesign, DampingState, DesignInput};
+use crate::linalg::{Cholesky, WarmEigen, WarmSvd};
+
+/// Rank threshold of `J` for N1 (relative to `σ_max`).
+const RANK_TOL: f64 = 1e-10;
+
+/// What the controller reads every cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Input<const N: usize> {
+    /// Joint positions, rad (or m).
+    pub q: SVector<f64, N>,
+    /// Joint velocities.
+    pub qd: SVector<f64, N>,
+    /// Desired ee pose `x_d` (world).
+    pub x_d: Placement,
+    /// Desired ee twist `[ṗ_d; ω_d]`, world axes.
+    pub v_d: Vector6<f64>,
+    /// Desired ee acceleration `[p̈_d; ω̇_d]`, world axes.
+    pub a_d: Vector6<f64>,
+    /// Measured external wrench on the ee `[f; m]`, world axes (inertia shaping).
+    pub f_ext: Vector6<f64>,
+    /// Feedforward wrench command, added to the Cartesian force as `Jᵀ F_cmd`.
+    pub f_cmd: Vector6<f64>,
+}
+
+impl<const N: usize> Input<N> {
+    /// A regulation input: hold `x_d`, no feedforward.
+    pub fn hold(q: SVector<f64, N>, qd: SVector<f64, N>, x_d: Placement) -> Self {
+        Self {
+            q,
+            qd,
+            x_d,
+            v_d: Vector6::zeros(),
+            a_d: Vector6::zeros(),
+            f_ext: Vector6::zeros(),
+            f_cmd: Vector6::zeros(),
+        }
+    }
+}
+
+/// Per-cycle diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Diagnostics {
+    /// Active law.
+    pub law: CartesianLaw,
+    /// Active projection (the new one while blending).
+    pub projection: Projection,
+    /// Active damping design.
+    pub design: DampingDesign,
+    /// Smallest singular value of `J`.
+    pub sigma_min_j: f64,
+    /// 1-norm condition number of the `Λ⁻¹` in use, `‖Λ⁻¹‖₁ ‖Λ‖₁`.
+    pub cond_lambda: f64,
+    /// True while `Λ` is being softened near a singularity.
+    pub lambda_regularized: bool,
+    /// Storage function `½ ṽᵀ Λ ṽ + ½ eᵀ K_d e`, J.
+    pub storage: f64,
+    /// `‖e_p‖`, m.
+    pub position_error: f64,
+    /// Rotation angle of the error, rad.
+    pub orientation_error: f64,
+    /// `‖V (q − q_N)‖₂ = √((q − q_N)ᵀ N1 (q − q_N))`, rad.
+    pub nullspace_error: f64,
+    /// Joints whose `τ_d` hit the torque limit this cycle.
+    pub saturated_joints: u32,
+    /// Joints whose `τ_d` was rate-limited this cycle.
+    pub rate_limited_joints: u32,
+    /// True if this cycle's output is the gravity-compensation fallback.
+    pub fallback: bool,
+    /// Inputs rejected as non-finite since reset.
+    pub rejected_inputs: u64,
+    /// Internal failures (factorisation, design) since reset.
+    pub internal_failures: u64,
+    /// Cycles run since reset.
+    pub cycles: u64,
+}
+
+impl Default for Diagnostics {
+    fn default() -> Self {
+        Self {
+            law: CartesianLaw::Passive,
+            projection: Projection::N3,
+            design: DampingDesign::DoubleDiagonalization,
+            sigma_min_j: 0.0,
+            cond_lambda: 0.0,
+            lambda_regularized: false,
+            storage: 0.0,
+            position_error: 0.0,
+            orientation_error: 0.0,
+            nullspace_error: 0.0,
+            saturated_joints: 0,
+            rate_limited_joints: 0,
+            fallback: false,
+            rejected_inputs: 0,
+            internal_failures: 0,
+            cycles: 0,
+        }
+    }
+}
+
+/// What the controller writes every cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output<const N: usize> {
+    /// Desired joint torque `τ_d`, N·m, for the joint torque loop.
+    pub tau_d: SVector<f64, N>,
+    /// Diagnostics of this cycle.
+    pub diagnostics: Diagnostics,
+}
+
+impl<const N: usize> Default for Output<N> {
+    fn default() -> Self {
+        Self {
+            tau_d: SVector::zeros(),
+            diagnostics: Diagnostics::default(),
+        }
+    }
+}
+
+/// Quantities of the last cycle, for analysis and tests.
+#[derive(Clone, Debug)]
+pub struct CycleTerms<const N: usize> {
+    /// `M̄`.
+    pub m_bar: SMatrix<f64, N, N>,
+    /// `Λ` used (softened near singularities).
+    pub lambda: Matrix6<f64>,
+    /// `Λ⁻¹` consistent with `lambda`.
+    pub lambda_inv: Matrix6<f64>,
+    /// `Λ^½`.
+    pub lambda_sqrt: Matrix6<f64>,
+    /// `Y = M̄⁻¹ Jᵀ`.
+    pub y: SMatrix<f64, N, 6>,
+    /// `D_d`.
+    pub d: Matrix6<f64>,
+    /// `C̄ ṽ = ½ Λ̇ ṽ` (passive law).
+    pub cbar_v: Vector6<f64>,
+    /// Pose error `e`.
+    pub e: Vector6<f64>,
+    /// Twist error `ṽ`.
+    pub v_err: Vector6<f64>,
+    /// Cartesian command `F`.
+    pub f: Vector6<f64>,
+    /// Projected null-space torque `N τ_N`.
+    pub tau_null: SVector<f64, N>,
+}
+
+/// First-order approach of `x` to `target` with factor `alpha ∈ (0, 1]`.
+#[inline]
+fn approach<const R: usize, const C: usize>(
+    x: &mut SMatrix<f64, R, C>,
+    target: &SMatrix<f64, R, C>,
+    alpha: f64,
+) -> bool {
+    let mut moving = false;
+    for (xi, ti) in x.iter_mut().zip(target.iter()) {
+        let d = ti - *xi;
+        if d.abs() > 1e-12 * ti.abs().max(1e-9) {
+            *xi += alpha * d;
+            moving = true;
+        } else {
+            *xi = *ti;
+        }
+    }
+    moving
+}
+
+/// The Cartesian impedance controller for an `N`-joint arm.
+#[derive(Clone, Debug)]
+pub struct ImpedanceController<const N: usize> {
+    model: Model<N>,
+    data: Data<N>,
+    settings: Settings<N>,
+    // Run-time targets (what commands set) and their smoothed values.
+    k_target: Matrix6<f64>,
+    k: Matrix6<f64>,
+    k_sqrt: Matrix6<f64>,
+    k_eig: WarmEigen<6>,
+    xi_target: Vector6<f64>,
+    xi: Vector6<f64>,
+    k_n_target: SVector<f64, N>,
+    d_n_target: SVector<f64, N>,
+    k_n: SVector<f64, N>,
+    d_n: SVector<f64, N>,
+    b_scaled: SVector<f64, N>,
+    // Setpoint filter.
+    x_f: Placement,
+    setpoint_initialized: bool,
+    // Projection blending.
+    previous_projection: Projection,
+    blend: f64,
+    // Decompositions kept from cycle to cycle.
+    lambda_eig: WarmEigen<6>,
+    svd: WarmSvd<N>,
+    damping: DampingState,
+    // Last outputs.
+    tau_prev: SVector<f64, N>,
+    tau_prev_valid: bool,
+    q_last_finite: SVector<f64, N>,
+    terms: CycleTerms<N>,
+    diag: Diagnostics,
+}
+
+fn sqrt_spd(k: &Matrix6<f64>, eig: &mut WarmEigen<6>) -> Matrix6<f64> {
+    let diagonal = (0..6).all(|i| (0..6).all(|j| i == j || k[(i, j)] == 0.0));
+    if diagonal {
+        return Matrix6::from_diagonal(&k.diagonal().map(|x| x.max(0.0).sqrt()));
+    }
+    eig.update(k);
+    eig.map(|l| l.max(0.0).sqrt())
+}
+
+impl<const N: usize> ImpedanceController<N> {
+    /// Builds a controller for `model` from a configuration. Allocates.
+    ///
+    /// # Errors
+    /// The first configuration problem, naming its key.
+    pub fn new(model: &Model<N>, config: &ControllerConfig) -> Result<Self, ConfigError> {
+        let settings = config.settings::<N>()?;
+        Ok(Self::from_settings(model, settings))
+    }
+
+    /// Builds a controller from checked settings. Allocates.
+    pub fn from_settings(model: &Model<N>, settings: Settings<N>) -> Self {
+        let mut k_eig = WarmEigen::default();
+        let k_sqrt = sqrt_spd(&settings.stiffness, &mut k_eig);
+        let b_scaled = SVector::<f64, N>::from_fn(|i, _| {
+            settings.motor_inertia[i] / (1.0 + settings.torque_gain[i])
+        });
+        let mut damping = DampingState::default();
+        damping.masses = settings.masses;
+        let data = model.make_data();
+        Self {
+            model: model.clone(),
+            data,
+            k_target: settings.stiffness,
+            k: settings.stiffness,
+            k_sqrt,
+            k_eig,
+            xi_target: settings.xi,
+            xi: settings.xi,
+            k_n_target: settings.k_n,
+            d_n_target: settings.d_n,
+            k_n: settings.k_n,
+            d_n: settings.d_n,
+            b_scaled,
+            x_f: Placement::identity(),
+            setpoint_initialized: false,
+            previous_projection: settings.projection,
+            blend: 1.0,
+            lambda_eig: WarmEigen::default(),
+            svd: WarmSvd::default(),
+            damping,
+            tau_prev: SVector::zeros(),
+            tau_prev_valid: false,
+            q_last_finite: SVector::zeros(),
+            terms: CycleTerms {
+                m_bar: SMatrix::zeros(),
+                lambda: Matrix6::zeros(),
+                lambda_inv: Matrix6::zeros(),
+                lambda_sqrt: Matrix6::zeros(),
+                y: SMatrix::zeros(),
+                d: Matrix6::zeros(),
+                cbar_v: Vector6::zeros(),
+                e: Vector6::zeros(),
+                v_err: Vector6::zeros(),
+                f: Vector6::zeros(),
+                tau_null: SVector::zeros(),
+            },
+            diag: Diagnostics {
+                law: settings.law,
+                projection: settings.projection,
+                design: settings.design,
+                ..Diagnostics::default()
+            },
+            settings,
+        }
+    }
+
+    /// Forgets run-time state (decompositions, filters, counters); keeps the
+    /// configuration and the current targets.
+    pub fn reset(&mut self) {
+        self.lambda_eig.reset();
+        self.svd = WarmSvd::default();
+        self.damping.reset(self.settings.masses.is_some());
+        self.setpoint_initialized = false;
+        self.tau_prev_valid = false;
+        self.blend = 1.0;
+        self.k = self.k_target;
+        self.k_sqrt = sqrt_spd(&self.k, &mut self.k_eig);
+        self.xi = self.xi_target;
+        self.k_n = self.k_n_target;
+        self.d_n = self.d_n_target;
+        self.diag = Diagnostics {
+            law: self.settings.law,
+            projection: self.settings.projection,
+            design: self.settings.design,
+            ..Diagnostics::default()
+        };
+    }
+
+    /// The model the controller uses.
+    pub fn model(&self) -> &Model<N> {
+        &self.model
+    }
+
+    /// The checked settings.
+    pub fn settings(&self) -> &Settings<N> {
+        &self.settings
+    }
+
+    /// Terms of the last cycle.
+    pub fn terms(&self) -> &CycleTerms<N> {
+        &self.terms
+    }
+
+    /// The dynamics workspace of the last cycle (ee pose, J, M, C, ...).
+    pub fn data(&self) -> &Data<N> {
+        &self.data
+    }
+
+    /// Switches the Cartesian law (takes effect at the next cycle).
+    pub fn set_law(&mut self, law: CartesianLaw) -> Result<(), ConfigError> {
+        if law == CartesianLaw::InertiaShaping && self.settings.lambda_d_inv.is_none() {
+            return Err(ConfigError::Invalid {
+                key: "inertia_shaping.lambda_d",
+                reason: "the inertia_shaping law needs a desired inertia".into(),
+            });
+        }
+        self.settings.law = law;
+        Ok(())
+    }
+
+    /// Switches the null-space projection, blended over `nullspace.switch_time`.
+    pub fn set_projection(&mut self, projection: Projection) {
+        if projection == self.settings.projection {
+            return;
+        }
+        self.previous_projection = self.settings.projection;
+        self.settings.projection = projection;
+        self.blend = if self.settings.switch_time > 0.0 {
+            0.0
+        } else {
+            1.0
+        };
+    }
+
+    /// Switches the damping design (checks ξ against it).
+    ///
+    /// # Errors
+    /// [`ConfigError::XiOutOfRange`] if the current ξ do not suit the design.
+    pub fn set_damping_design(&mut self, design: DampingDesign) -> Result<(), ConfigError> {
+        design.check_xi(&self.xi_target).map_err(|e| match e {
+            crate::damping::DesignError::XiOutOfRange {
+                axis,
+                value,
+                design,
+            } => ConfigError::XiOutOfRange {
+                axis,
+                value,
+                design,
+                range: "0 <= xi <= 1",
+            },
+            other => ConfigError::Invalid {
+                key: "damping.design",
+                reason: other.to_string(),
+            },
+        })?;
+        if design != self.settings.design {
+            self.settings.design = design;
+            self.damping.reassign();
+        }
+        Ok(())
+    }
+
+    /// New stiffness target (approached with the `smoothing.stiffness` time constant).
+    ///
+    /// # Errors
+    /// If `k` is not symmetric positive definite.
+    pub fn set_stiffness(&mut self, k: &Matrix6<f64>) -> Result<(), ConfigError> {
+        crate::config::check_stiffness(k, "stiffness")?;
+        self.k_target = *k;
+        Ok(())
+    }
+
+    /// New damping ratios (approached like the stiffness).
+    ///
+    /// # Errors
+    /// If a ratio does not suit the current design.
+    pub fn set_damping_ratios(&mut self, xi: &Vector6<f64>) -> Result<(), ConfigError> {
+        self.settings
+            .design
+            .check_xi(xi)
+            .map_err(|e| ConfigError::Invalid {
+                key: "damping.xi",
+                reason: e.to_string(),
+            })?;
+        self.xi_target = *xi;
+        self.damping.reassign();
+        Ok(())
+    }
+
+    /// New null-space gains and rest posture.
+    pub fn set_nullspace(
+        &mut self,
+        k_n: &SVector<f64, N>,
+        d_n: &SVector<f64, N>,
+        q_n: &SVector<f64, N>,
+    ) {
+        self.k_n_target = *k_n;
+        self.d_n_target = *d_n;
+        self.settings.q_n = *q_n;
+    }
+
+    /// Current (smoothed) stiffness.
+    pub fn stiffness(&self) -> &Matrix6<f64> {
+        &self.k
+    }
+
+    /// Falls back to gravity compensation of the last finite `q`.
+    fn fallback(&mut self, out: &mut Output<N>) {
+        let g = *gravity(&self.model, &mut self.data, &self.q_last_finite);
+        out.tau_d = if g.iter().all(|x| x.is_finite()) {
+            g
+        } else {
+            SVector::zeros()
+        };
+        self.diag.fallback = true;
+        self.tau_prev = out.tau_d;
+        self.tau_prev_valid = true;
+        out.diagnostics = self.diag;
+    }
+
+    /// One control cycle: joint state and setpoint in, desired joint torque
+    /// out. No allocation, no I/O, no panic.
+    pub fn update(&mut self, input: &Input<N>, out: &mut Output<N>) {
+        self.diag.cycles += 1;
+        self.diag.fallback = false;
+        let finite = input.q.iter().all(|x| x.is_finite())
+            && input.qd.iter().all(|x| x.is_finite())
+            && input.x_d.rot.iter().all(|x| x.is_finite())
+            && input.x_d.trans.iter().all(|x| x.is_finite())
+            && input.v_d.iter().all(|x| x.is_finite())
+            && input.a_d.iter().all(|x| x.is_finite())
+            && input.f_ext.iter().all(|x| x.is_finite())
+            && input.f_cmd.iter().all(|x| x.is_finite());
+        if !finite {
+            self.diag.rejected_inputs += 1;
+            if input.q.iter().all(|x| x.is_finite()) {
+                self.q_last_finite = input.q;
+            }
+            self.fallback(out);
+            return;
+        }
+        self.q_last_finite = input.q;
+        if !self.cycle(input, out) {
+            self.diag.internal_failures += 1;
+            self.fallback(out);
+            return;
+        }
+        if out.tau_d.iter().any(|x| !x.is_finite()) {
+            self.diag.internal_failures += 1;
+            self.fallback(out);
+        }
+    }
+
+    /// Smooths gains and the setpoint; returns the setpoint to use this cycle
+    /// with its twist and acceleration.
+    fn smooth(&mut self, input: &Input<N>) -> (Placement, Vector6<f64>, Vector6<f64>) {
+        let s = &self.settings;
+        let dt = s.period;
+        let alpha_g = if s.gain_time > 0.0 {
+            dt / (s.gain_time + dt)
+        } else {
+            1.0
+        };
+        if approach(&mut self.k, &self.k_target, alpha_g) {
+            self.k_sqrt = sqrt_spd(&self.k, &mut self.k_eig);
+        }
+        approach(&mut self.xi, &self.xi_target, alpha_g);
+        approach(&mut self.k_n, &self.k_n_target, alpha_g);
+        approach(&mut self.d_n, &self.d_n_target, alpha_g);
+        if s.setpoint_time <= 0.0 {
+            return (input.x_d, input.v_d, input.a_d);
+        }
+        if !self.setpoint_initialized {
+            self.x_f = input.x_d;
+            self.setpoint_initialized = true;
+        }
+        let tau = s.setpoint_time;
+        let alpha = dt / (tau + dt);
+        let dp = input.x_d.trans - self.x_f.trans;
+        let rel = Rotation3::from_matrix_unchecked(self.x_f.rot.transpose() * input.x_d.rot);
+        let w_local = rel.scaled_axis();
+        self.x_f.trans += dp * alpha;
+        self.x_f.rot *= Rotation3::from_scaled_axis(w_local * alpha).into_inner();
+        // Rates of the first-order filter: ẋ_f = (x_t − x_f)/τ, ẍ_f = −ẋ_f/τ.
+        let v = (input.x_d.trans - self.x_f.trans) / tau;
+        let rel = Rotation3::from_matrix_unchecked(self.x_f.rot.transpose() * input.x_d.rot);
+        let w = self.x_f.rot * rel.scaled_axis() / tau;
+        let v_d = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        (self.x_f, v_d, -v_d / tau)
+    }
+
+    /// The projected null-space torque for `projection`.
+    fn project(
+        &self,
+        projection: Projection,
+        tau_n: &SVector<f64, N>,
+        j: &SMatrix<f64, 6, N>,
+    ) -> SVector<f64, N> {
+        match projection {
+            Projection::None => SVector::zeros(),
+            Projection::N1 => self.svd.project_n1(tau_n, RANK_TOL),
+            Projection::N2 => self.terms.m_bar * self.svd.project_n1(tau_n, RANK_TOL),
+            Projection::N3 => {
+                let ytau = self.terms.y.transpose() * tau_n;
+                tau_n - j.transpose() * (self.terms.lambda * ytau)
+            }
+        }
+    }
+
+    fn cycle(&mut self, input: &Input<N>, out: &mut Output<N>) -> bool {
+        let (q, qd) = (&input.q, &input.qd);
+        all_terms_with_coriolis(&self.model, &mut self.data, q, qd);
+        let j = self.data.j;
+        // Reduced inertia and Λ.
+        let mut m_bar = self.data.m;
+        for i in 0..N {
+            m_bar[(i, i)] += self.b_scaled[i];
+        }
+        let Some(chol) = Cholesky::new(&m_bar) else {
+            return false;
+        };
+        let mut y = j.transpose();
+        chol.solve_in_place(&mut y);
+        let li = j * y;
+        let lambda_inv_raw = (li + li.transpose()) * 0.5;
+        // Singular values of J: N1, N2, the singularity measure, diagnostics.
+        if !self.svd.update(&j) {
+            return false;
+        }
+        let sigma_min = self.svd.sigma_min();
+        let s0 = self.settings.singularity_sigma;
+        let regularized = sigma_min < s0;
+        let lambda_inv = if regularized {
+            // Ridge relative to the diagonal (unit-consistent), growing
+            // smoothly from 0 at σ_min = σ₀ to δ² at σ_min = 0.
+            let r = sigma_min / s0;
+            let delta2 = self.settings.singularity_damping * (1.0 - r * r);
+            let mut l = lambda_inv_raw;
+            for k in 0..6 {
+                l[(k, k)] += delta2 * lambda_inv_raw[(k, k)];
+            }
+            l
+        } else {
+            lambda_inv_raw
+        };
+        let Some(lchol) = Cholesky::new(&lambda_inv) else {
+            return false;
+        };
+        let lambda = lchol.inverse();
+        let design = self.settings.design;
+        let lambda_sqrt = if design == DampingDesign::Factorization {
+            if !self.lambda_eig.update(&lambda_inv) {
+                return false;
+            }
+            self.lambda_eig
+                .map(|mu| 1.0 / mu.max(f64::MIN_POSITIVE).sqrt())
+        } else {
+            self.terms.lambda_sqrt
+        };
+        let norm1 = |m: &Matrix6<f64>| {
+            (0..6).fold(0.0_f64, |a, c| {
+                a.max(m.column(c).iter().map(|x| x.abs()).sum())
+            })
+        };
+        let cond_lambda = norm1(&lambda_inv) * norm1(&lambda);
+        self.terms.m_bar = m_bar;
+        self.terms.y = y;
+        self.terms.lambda = lambda;
+        self.terms.lambda_inv = lambda_inv;
+        self.terms.lambda_sqrt = lambda_sqrt;
+        let (x_d, v_d, a_d) = self.smooth(input);
+        // Pose error.
+        let pe = self
+            .settings
+            .orientation
+            .pose_error(&self.data.o_m_ee, &x_d);
+        let e = pe.e;
+        let v = j * qd;
+        let v_err = v - v_d;
+        // Damping.
+        let d = {
+            let di = DesignInput {
+                lambda: &lambda,
+                lambda_sqrt: &lambda_sqrt,
+                lambda_inv: &lambda_inv,
+                k: &self.k,
+                k_sqrt: &self.k_sqrt,
+                xi: &self.xi,
+            };
+            match self.damping.design(design, &di) {
+                Ok(d) => *d,
+                Err(_) => {
+                    self.diag.internal_failures += 1;
+                    self.damping.d
+                }
+            }
+        };
+        let spring = pe.t_transpose_times(&(self.k * e));
+        let jdot_qd = self.data.jdot_qd;
+        let f = match self.settings.law {
+            CartesianLaw::Passive => {
+                // ½ Λ̇ ṽ = −½ Λ (J̇ Y u + Yᵀ J̇ᵀ u − Yᵀ (C + Cᵀ) Y u), u = Λ ṽ.
+                let u = lambda * v_err;
+                let w = y * u;
+                let c = &self.data.c;
+                let mdot_w = c * w + c.transpose() * w;
+                let r = self.data.jdot * w + y.transpose() * (self.data.jdot.transpose() * u)
+                    - y.transpose() * mdot_w;
+                let cbar_v = -(lambda * r) * 0.5;
+                self.terms.cbar_v = cbar_v;
+                lambda * a_d - d * v_err - spring - cbar_v - lambda * jdot_qd
+            }
+            CartesianLaw::InertiaShaping => {
+                let ld_inv = self.settings.lambda_d_inv.unwrap_or_else(Matrix6::identity);
+                let l_ld = lambda * ld_inv;
+                lambda * a_d - l_ld * (d * v_err + spring)
+                    + (l_ld - Matrix6::identity()) * input.f_ext
+                    - lambda * jdot_qd
+            }
+            CartesianLaw::Basic => -spring - d * v_err,
+        };
+        // Null space.
+        let tau_n =
+            -(self.k_n.component_mul(&(q - self.settings.q_n))) - self.d_n.component_mul(qd);
+        let projection = self.settings.projection;
+        let tau_null = if self.blend < 1.0 {
+            self.blend = (self.blend + self.settings.period / self.settings.switch_time).min(1.0);
+            let a = self.project(self.previous_projection, &tau_n, &j);
+            let b = self.project(projection, &tau_n, &j);
+            a * (1.0 - self.blend) + b * self.blend
+        } else {
+            self.project(projection, &tau_n, &j)
+        };
+        let mut tau = j.transpose() * (f + input.f_cmd) + self.data.nle + tau_null;
+        // Limits.
+        let mut saturated = 0;
+        let mut rate_limited = 0;
+        for i in 0..N {
+            if self.tau_prev_valid {
+                let max_step = self.settings.torque_rate_limit[i] * self.settings.period;
+                let dtau = tau[i] - self.tau_prev[i];
+                if dtau.abs() > max_step {
+                    tau[i] = self.tau_prev[i] + max_step.copysign(dtau);
+                    rate_limited += 1;
+                }
+            }
+            let lim = self.settings.torque_limit[i];
+            if tau[i].abs() > lim {
+                tau[i] = lim.copysign(tau[i]);
+                saturated += 1;
+            }
+        }
+        out.tau_d = tau;
+        self.tau_prev = tau;
+        self.tau_prev_valid = true;
+        // Diagnostics.
+        let delta = q - self.settings.q_n;
+        let n1_delta = self.svd.project_n1(&delta, RANK_TOL);
+        self.terms.d = d;
+        self.terms.e = e;
+        self.terms.v_err = v_err;
+        self.terms.f = f;
+        self.terms.tau_null = tau_null;
+        self.diag.law = self.settings.law;
+        self.diag.projection = projection;
+        self.diag.design = design;
+        self.diag.sigma_min_j = self.svd.sigma_min();
+        self.diag.cond_lambda = cond_lambda;
+        self.diag.lambda_regularized = regularized;
+        self.diag.storage = 0.5 * v_err.dot(&(lambda * v_err)) + 0.5 * e.dot(&(self.k * e));
+        self.diag.position_error = Vector3::new(e[0], e[1], e[2]).norm();
+        self.diag.orientation_error = pe.angle;
+        self.diag.nullspace_error = delta.dot(&n1_delta).max(0.0).sqrt();
+        self.diag.saturated_joints = saturated;
+        self.diag.rate_limited_joints = rate_limited;
+        out.diagnostics = self.diag;
+        true
+    }
+
+    /// The projector `N` of the last cycle as a matrix (its columns are the
+    /// projections of the unit torques), for analysis and tests.
+    pub fn projection_matrix(&self, projection: Projection) -> SMatrix<f64, N, N> {
+        let j = self.data.j;
+        let mut out = SMatrix::<f64, N, N>::zeros();
+        for k in 0..N {
+            let mut ek = SVector::<f64, N>::zeros();
+            ek[k] = 1.0;
+            out.set_column(k, &self.project(projection, &ek, &j));
+        }
+        out
+    }
+
+    /// `Λ̇` at the last cycle's state (for analysis; allocates nothing but is
+    /// not used in the cycle, which only needs `Λ̇ ṽ`).
+    pub fn lambda_dot(&self) -> Matrix6<f64> {
+        let y = &self.terms.y;
+        let c = &self.data.c;
+        let mdot = c + c.transpose();
+        let jy = self.data.jdot * y;
+        let dli = jy + jy.transpose() - y.transpose() * mdot * y;
+        -(self.terms.lambda * dli * self.terms.lambda)
+    }
+
+    /// The stiffness square root in use.
+    pub fn stiffness_sqrt(&self) -> &Matrix6<f64> {
+        &self.k_sqrt
+    }
+
+    /// Mode directions (columns of `W`) and the axis each mode's ξ comes
+    /// from, for the double-diagonalization design.
+    pub fn modes(&self) -> (&Matrix6<f64>, &[usize; 6]) {
+        (&self.damping.modes.vectors, &self.damping.mode_axis)
+    }
+}
+
+/// `[linear; angular]` parts of a 6-vector.
+pub fn split(v: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        Vector3::new(v[0], v[1], v[2]),
+        Vector3::new(v[3], v[4], v[5]),
+    )
+}
+
+/// A diagonal 6×6 stiffness from translational and rotational values.
+pub fn diagonal_stiffness(trans: [f64; 3], rot: [f64; 3]) -> Matrix6<f64> {
+    Matrix6::from_diagonal(&Vector6::new(
+        trans[0], trans[1], trans[2], rot[0], rot[1], rot[2],
+    ))
+}

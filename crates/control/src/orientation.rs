@@ -1,0 +1,206 @@
+//! End-effector pose error and its velocity map.
+//!
+//! The Cartesian error is `e = [p − p_d; e_o]`, world axes. Its rate is
+//! `ė = T(e) ṽ` with the twist error `ṽ = [ṗ − ṗ_d; ω − ω_d]` (for a constant
+//! desired orientation), `T = blockdiag(I, T_o)`. A stiffness `K_d` then acts
+//! through the energy-consistent wrench `−Tᵀ K_d e`, whose potential is
+//! `½ eᵀ K_d e`: the laws stay passive for large orientation errors, and for
+//! small errors `T_o ≈ I`, so the wrench is the familiar `−K_d e`.
+//!
+//! Two representations of the orientation error:
+//!
+//! - [`OrientationError::Quaternion`] (default): `e_o = 2 R_d ε` with `ε` the
+//!   vector part of the error quaternion `Q(R_dᵀ R)` taken in the hemisphere
+//!   `η ≥ 0` (the shorter rotation). The factor 2 makes `e_o ≈ θ u` for a small
+//!   rotation `θ` about `u`, so a rotational stiffness is in N·m/rad.
+//!   `T_o = R_d (η I − [ε]×) R_dᵀ`.
+//! - [`OrientationError::RollPitchYaw`]: local minimal coordinates, the roll,
+//!   pitch and yaw `φ` of the error rotation `R_dᵀ R` (URDF convention
+//!   `Rz(y) Ry(p) Rx(r)`), `e_o = R_d φ`, `T_o = R_d E(φ)⁻¹ R_dᵀ` with `E`
+//!   the map from `φ̇` to angular velocity (singular at pitch ±π/2).
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3, Vector6};
+use serde::Deserialize;
+
+use impedance_rbd::spatial::skew;
+use impedance_rbd::Placement;
+
+/// Representation of the orientation error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OrientationError {
+    /// Vector part of the unit error quaternion (×2), geometric Jacobian.
+    #[default]
+    Quaternion,
+    /// Roll-pitch-yaw of the error rotation.
+    #[serde(alias = "rpy")]
+    RollPitchYaw,
+}
+
+/// The pose error and its velocity map at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseError {
+    /// `e = [p − p_d; e_o]`, world axes, m and rad.
+    pub e: Vector6<f64>,
+    /// `T_o` with `ė_o = T_o (ω − ω_d)`.
+    pub t_rot: Matrix3<f64>,
+    /// Rotation angle of the error, rad (diagnostics).
+    pub angle: f64,
+    /// True where the representation is near its singularity (RPY at pitch ±π/2).
+    pub near_singular: bool,
+}
+
+impl PoseError {
+    /// `Tᵀ w` for a 6-vector `w`: the wrench whose power on `ṽ` equals `wᵀ ė`.
+    #[inline]
+    pub fn t_transpose_times(&self, w: &Vector6<f64>) -> Vector6<f64> {
+        let wr = Vector3::new(w[3], w[4], w[5]);
+        let r = self.t_rot.transpose() * wr;
+        Vector6::new(w[0], w[1], w[2], r.x, r.y, r.z)
+    }
+
+    /// `T v` for a twist `v`.
+    #[inline]
+    pub fn t_times(&self, v: &Vector6<f64>) -> Vector6<f64> {
+        let vr = Vector3::new(v[3], v[4], v[5]);
+        let r = self.t_rot * vr;
+        Vector6::new(v[0], v[1], v[2], r.x, r.y, r.z)
+    }
+}
+
+/// Roll, pitch, yaw of `r = Rz(y) Ry(p) Rx(r)`.
+pub fn rpy_of(r: &Matrix3<f64>) -> Vector3<f64> {
+    let sp = (-r[(2, 0)]).clamp(-1.0, 1.0);
+    Vector3::new(
+        r[(2, 1)].atan2(r[(2, 2)]),
+        sp.asin(),
+        r[(1, 0)].atan2(r[(0, 0)]),
+    )
+}
+
+impl OrientationError {
+    /// Pose error of `x` with respect to the desired pose `x_d`.
+    pub fn pose_error(&self, x: &Placement, x_d: &Placement) -> PoseError {
+        let rd = &x_d.rot;
+        let re = rd.transpose() * x.rot;
+        let dp = x.trans - x_d.trans;
+        match self {
+            OrientationError::Quaternion => {
+                let uq =
+                    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(re));
+                let mut qv = *uq.quaternion();
+                if qv.w < 0.0 {
+                    qv = -qv;
+                }
+                let eps = Vector3::new(qv.i, qv.j, qv.k);
+                let eta = qv.w;
+                let eo = rd * (eps * 2.0);
+                let t_local = Matrix3::from_diagonal_element(eta) - skew(&eps);
+                let t_rot = rd * t_local * rd.transpose();
+                PoseError {
+                    e: Vector6::new(dp.x, dp.y, dp.z, eo.x, eo.y, eo.z),
+                    t_rot,
+                    angle: 2.0 * eps.norm().atan2(eta),
+                    near_singular: false,
+                }
+            }
+            OrientationError::RollPitchYaw => {
+                let phi = rpy_of(&re);
+                let (sp, cp) = phi.y.sin_cos();
+                let (sy, cy) = phi.z.sin_cos();
+                let near_singular = cp.abs() < 1e-3;
+                let cpc = if near_singular {
+                    1e-3_f64.copysign(cp)
+                } else {
+                    cp
+                };
+                // ω = E φ̇, columns for roll, pitch, yaw rates (spatial, desired axes).
+                let e = Matrix3::new(cy * cpc, -sy, 0.0, sy * cpc, cy, 0.0, -sp, 0.0, 1.0);
+                // E⁻¹ in closed form (det E = cos p).
+                let e_inv = Matrix3::new(
+                    cy / cpc,
+                    sy / cpc,
+                    0.0,
+                    -sy,
+                    cy,
+                    0.0,
+                    cy * sp / cpc,
+                    sy * sp / cpc,
+                    1.0,
+                );
+                debug_assert!((e * e_inv - Matrix3::identity()).norm() < 1e-6);
+                let eo = rd * phi;
+                let t_rot = rd * e_inv * rd.transpose();
+                let angle = {
+                    let c = ((re.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+                    c.acos()
+                };
+                PoseError {
+                    e: Vector6::new(dp.x, dp.y, dp.z, eo.x, eo.y, eo.z),
+                    t_rot,
+                    angle,
+                    near_singular,
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use impedance_rbd::spatial::rpy_to_matrix;
+
+    fn placement(rpy: [f64; 3], p: [f64; 3]) -> Placement {
+        Placement::new(
+            rpy_to_matrix(rpy[0], rpy[1], rpy[2]),
+            Vector3::new(p[0], p[1], p[2]),
+        )
+    }
+
+    /// `ė = T ṽ`: finite differences of the error along a rotation of `x`.
+    #[test]
+    fn velocity_map_matches_finite_differences() {
+        let xd = placement([0.3, -0.5, 1.1], [0.2, 0.1, 0.5]);
+        let x = placement([0.9, 0.2, 0.4], [0.3, 0.0, 0.6]);
+        let w = Vector3::new(0.4, -0.7, 0.25);
+        let h = 1e-6;
+        for kind in [OrientationError::Quaternion, OrientationError::RollPitchYaw] {
+            let rot = |t: f64| {
+                let r = Rotation3::from_scaled_axis(w * t).into_inner() * x.rot;
+                Placement::new(r, x.trans)
+            };
+            let ep = kind.pose_error(&rot(h), &xd).e;
+            let em = kind.pose_error(&rot(-h), &xd).e;
+            let fd = (ep - em) / (2.0 * h);
+            let pe = kind.pose_error(&x, &xd);
+            let pred = pe.t_times(&Vector6::new(0.0, 0.0, 0.0, w.x, w.y, w.z));
+            assert!((fd - pred).norm() < 1e-7, "{kind:?}: {fd} vs {pred}");
+        }
+    }
+
+    #[test]
+    fn small_errors_are_angle_times_axis() {
+        let xd = placement([0.3, -0.5, 1.1], [0.0, 0.0, 0.0]);
+        let u = Vector3::new(1.0, 2.0, -0.5).normalize();
+        let theta = 1e-4;
+        let r = xd.rot * Rotation3::from_scaled_axis(u * theta).into_inner();
+        let x = Placement::new(r, Vector3::zeros());
+        for kind in [OrientationError::Quaternion, OrientationError::RollPitchYaw] {
+            let e = kind.pose_error(&x, &xd).e;
+            let expect = xd.rot * u * theta;
+            let eo = Vector3::new(e[3], e[4], e[5]);
+            assert!((eo - expect).norm() < 1e-8 * theta.max(1.0), "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn quaternion_error_takes_the_short_way() {
+        let xd = placement([0.0, 0.0, 0.0], [0.0; 3]);
+        // 350° about z is −10°.
+        let x = placement([0.0, 0.0, 350f64.to_radians()], [0.0; 3]);
+        let pe = OrientationError::Quaternion.pose_error(&x, &xd);
+        assert!((pe.angle - 10f64.to_radians()).abs() < 1e-12);
+        assert!(pe.e[5] < 0.0);
+    }
+}

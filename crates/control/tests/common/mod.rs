@@ -1,0 +1,117 @@
+//! Robots, configurations and states shared by the controller tests.
+#![allow(dead_code)]
+
+use std::path::Path;
+
+use impedance_control::{ControllerConfig, ImpedanceController, Input, Output};
+use impedance_rbd::{Model, Placement};
+use impedance_urdf::{load_model, LoadOptions};
+use nalgebra::{SVector, Vector6};
+
+pub fn repo(path: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+/// The LWR-like arm (robots/lwr), ee `lwr_tcp`.
+pub fn lwr() -> Model<7> {
+    load_model(repo("robots/lwr/lwr.urdf"), &LoadOptions::new("lwr_tcp")).expect("lwr loads")
+}
+
+/// The Panda, ee `panda_hand_tcp`.
+pub fn panda() -> Model<7> {
+    load_model(
+        repo("robots/panda/panda.urdf"),
+        &LoadOptions::new("panda_hand_tcp"),
+    )
+    .expect("panda loads")
+}
+
+/// Reflected motor inertias of the LWR-like arm (PARAMETERS.md §4), kg·m².
+pub const LWR_B: [f64; 7] = [3.1, 3.2, 2.01, 1.92, 0.776, 0.391, 0.399];
+
+/// The paper's start pose, deg → rad, with a joint-3 offset off the plane.
+pub fn lwr_q0() -> SVector<f64, 7> {
+    SVector::<f64, 7>::from_column_slice(&[0.0, -30.0, 10.0, 90.0, 0.0, -60.0, 0.0])
+        .map(f64::to_radians)
+}
+
+/// Splitmix64 in [0, 1).
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+    /// q within 80 % of the joint limits.
+    pub fn q(&mut self, model: &Model<7>) -> SVector<f64, 7> {
+        SVector::<f64, 7>::from_fn(|i, _| {
+            let l = &model.limits()[i];
+            let (lo, hi) = (l.lower.max(-3.0), l.upper.min(3.0));
+            let mid = 0.5 * (lo + hi);
+            let half = 0.4 * (hi - lo);
+            self.range(mid - half, mid + half)
+        })
+    }
+    pub fn vec7(&mut self, a: f64) -> SVector<f64, 7> {
+        SVector::<f64, 7>::from_fn(|_, _| self.range(-a, a))
+    }
+    pub fn vec6(&mut self, a: f64) -> Vector6<f64> {
+        Vector6::from_fn(|_, _| self.range(-a, a))
+    }
+}
+
+/// A config from TOML text (panics on error: these are the tests' own configs).
+pub fn config(text: &str) -> ControllerConfig {
+    ControllerConfig::from_toml_str(text, "test.toml").expect("test config parses")
+}
+
+/// The base config: Table II stiffness, ξ = 0.7, the LWR reduced inertia.
+pub fn base_toml(extra: &str) -> String {
+    format!(
+        r#"
+law = "passive"
+projection = "n3"
+[stiffness]
+translational = [4000, 4000, 4000]
+rotational = [300, 300, 300]
+[damping]
+design = "double_diagonalization"
+xi = 0.7
+[reduced_inertia]
+motor_inertia = [3.1, 3.2, 2.01, 1.92, 0.776, 0.391, 0.399]
+torque_gain = 4.0
+{extra}
+"#
+    )
+}
+
+/// Runs one cycle and returns the output.
+pub fn step(
+    ctrl: &mut ImpedanceController<7>,
+    q: &SVector<f64, 7>,
+    qd: &SVector<f64, 7>,
+    x_d: &Placement,
+) -> Output<7> {
+    let mut out = Output::default();
+    ctrl.update(&Input::hold(*q, *qd, *x_d), &mut out);
+    out
+}
+
+/// max|a − b| / max(1, max|b|) for any two matrices of the same shape.
+pub fn rel<const R: usize, const C: usize>(
+    a: &nalgebra::SMatrix<f64, R, C>,
+    b: &nalgebra::SMatrix<f64, R, C>,
+) -> f64 {
+    let scale = b.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+    (a - b).abs().max() / scale
+}
