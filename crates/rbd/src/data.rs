@@ -1,6 +1,6 @@
 //! The reusable workspace of the algorithms.
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Placement, SpatialInertia};
@@ -57,8 +57,12 @@ pub struct Data<const N: usize> {
     pub jdot: SMatrix<f64, 6, N>,
     /// `J̇ q̇`: classical acceleration of the ee origin at `q̈ = 0`, `[linear; angular]`.
     pub jdot_qd: Vector6<f64>,
-    /// Scratch for the Coriolis matrix: composite `Σ_{k≥i} B_k` (6×6).
-    pub(crate) bc: [Matrix6<f64>; N],
+    /// Scratch for the Coriolis matrix: `Σ_{k≥i}` of the linear momenta.
+    pub(crate) bc_f: [Vector3<f64>; N],
+    /// Scratch for the Coriolis matrix: `Σ_{k≥i} B22_k`.
+    pub(crate) bc22: [Matrix3<f64>; N],
+    /// Scratch for the Coriolis matrix: angular part of `Bc_iᵀ S_i`.
+    pub(crate) bct_s: [Vector3<f64>; N],
     /// Scratch: `Ic_i S_i`.
     pub(crate) ics: [Force; N],
 }
@@ -87,7 +91,9 @@ impl<const N: usize> Data<N> {
             j: SMatrix::zeros(),
             jdot: SMatrix::zeros(),
             jdot_qd: Vector6::zeros(),
-            bc: [Matrix6::zeros(); N],
+            bc_f: [Vector3::zeros(); N],
+            bc22: [Matrix3::zeros(); N],
+            bct_s: [Vector3::zeros(); N],
             ics: [Force::zero(); N],
         }
     }

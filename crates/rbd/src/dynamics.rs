@@ -4,7 +4,7 @@
 //! Equations of motion `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ`, world-frame
 //! formulation (see [`crate::spatial`]).
 
-use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector};
+use nalgebra::{Cholesky, Matrix3, SMatrix, SVector};
 
 use crate::data::Data;
 use crate::error::DynamicsError;
@@ -155,65 +155,57 @@ pub fn crba<'a, const N: usize>(
     &data.m
 }
 
-/// `Ī (v×)`, the 6×6 product of a spatial inertia with the motion cross
-/// operator of `v`.
-#[inline]
-fn inertia_times_cross(inertia: &SpatialInertia, v: &Motion) -> Matrix6<f64> {
-    let w = skew(&v.ang);
-    let vx = skew(&v.lin);
-    let hx = skew(&inertia.h);
-    let m = inertia.mass;
-    let mut x = Matrix6::zeros();
-    x.fixed_view_mut::<3, 3>(0, 0).copy_from(&(w * m));
-    x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(vx * m - hx * w));
-    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(hx * w));
-    x.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(hx * vx + inertia.rot * w));
-    x
-}
-
-/// Adds the skew matrix `½ (f ×̄*)` (defined by `(f ×̄*) m = m ×* f`) to `b`.
-#[inline]
-fn add_half_bar_cross(b: &mut Matrix6<f64>, f: &Force) {
-    let fx: Matrix3<f64> = skew(&f.lin) * -0.5;
-    let nx: Matrix3<f64> = skew(&f.ang) * -0.5;
-    let mut top_right = b.fixed_view_mut::<3, 3>(0, 3);
-    top_right += fx;
-    let mut bottom_left = b.fixed_view_mut::<3, 3>(3, 0);
-    bottom_left += fx;
-    let mut bottom_right = b.fixed_view_mut::<3, 3>(3, 3);
-    bottom_right += nx;
-}
-
 /// Coriolis matrix after the kinematics, inertia, velocity and CRBA passes.
 ///
 /// With `B_k = ½[(v_k×*) I_k − I_k (v_k×) + (I_k v_k)×̄*]`, the Christoffel
 /// matrix is `C_ij = S_iᵀ (Ic_m Ṡ_j + Bc_m S_j)`, `m = max(i, j)`, where
-/// `Ic_m`, `Bc_m` are the sums over bodies `m..N`.
+/// `Ic_m`, `Bc_m` are the sums over bodies `m..N`. In the `[linear; angular]`
+/// blocks, with momentum `I_k v_k = [f_k; n_k]`, `B_k` reduces to
+/// `[[0, −[f_k]×], [0, B22_k]]`,
+/// `B22_k = −½ (v hᵀ + h vᵀ − 2(h·v) 1 + Ī[ω]× − [ω]×Ī + [n_k]×)`
+/// (`v`, `ω` the parts of `v_k`, `h`, `Ī` those of `I_k`), so only the sum
+/// of the linear momenta and of the 3×3 blocks `B22` are accumulated.
 fn coriolis_pass<const N: usize>(data: &mut Data<N>) {
-    let mut bc = Matrix6::zeros();
+    let mut f_sum = nalgebra::Vector3::zeros();
+    let mut b22 = Matrix3::zeros();
     for k in (0..N).rev() {
         let inertia = &data.inertia[k];
         let v = &data.v[k];
-        let x = inertia_times_cross(inertia, v);
-        bc -= (x + x.transpose()) * 0.5;
-        add_half_bar_cross(&mut bc, &inertia.apply(v));
-        data.bc[k] = bc;
+        let mom = inertia.apply(v);
+        let h = &inertia.h;
+        let hv = h.dot(&v.lin);
+        let sym = v.lin * h.transpose() + h * v.lin.transpose();
+        let iw = inertia.rot * skew(&v.ang);
+        let mut bk = sym + iw + iw.transpose() + skew(&mom.ang);
+        bk[(0, 0)] -= 2.0 * hv;
+        bk[(1, 1)] -= 2.0 * hv;
+        bk[(2, 2)] -= 2.0 * hv;
+        b22 -= bk * 0.5;
+        f_sum += mom.lin;
+        data.bc_f[k] = f_sum;
+        data.bc22[k] = b22;
+    }
+    // Bc_i^T S_i = [0; [F_i] S_lin + B22_iᵀ S_ang], for the rows below the diagonal.
+    for i in 0..N {
+        let s = &data.s[i];
+        data.bct_s[i] = data.bc_f[i].cross(&s.lin) + data.bc22[i].transpose() * s.ang;
     }
     for j in 0..N {
-        let sj = data.s[j].to_vector();
+        let sj = data.s[j];
         let sdj = data.sdot[j];
-        // Column j, rows i <= j: S_i . (Ic_j Sdot_j + Bc_j S_j).
-        let fj = data.composite[j].apply(&sdj).to_vector() + data.bc[j] * sj;
+        // Column j, rows i <= j: S_i . (Ic_j Sdot_j + Bc_j S_j),
+        // Bc_j S_j = [−F_j × S_ang; B22_j S_ang].
+        let ic = data.composite[j].apply(&sdj);
+        let fj = Force {
+            lin: ic.lin - data.bc_f[j].cross(&sj.ang),
+            ang: ic.ang + data.bc22[j] * sj.ang,
+        };
         for i in 0..=j {
-            data.c[(i, j)] = data.s[i].to_vector().dot(&fj);
+            data.c[(i, j)] = data.s[i].dot(&fj);
         }
         // Rows i > j: (Ic_i S_i) . Sdot_j + (Bc_i^T S_i) . S_j.
         for i in (j + 1)..N {
-            let si = data.s[i].to_vector();
-            let p = sdj.dot(&data.ics[i]);
-            let q = (data.bc[i].transpose() * si).dot(&sj);
-            data.c[(i, j)] = p + q;
+            data.c[(i, j)] = sdj.dot(&data.ics[i]) + data.bct_s[i].dot(&sj.ang);
         }
     }
 }
