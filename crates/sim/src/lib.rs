@@ -1,1 +1,54 @@
-//! Flexible-joint robot simulator.
+//! Flexible-joint robot simulator with multi-rate control, friction,
+//! contact and faults.
+//!
+//! - [`plant`]: the plant (1)–(2) of the design notes (elastic joints with
+//!   damping, reflected motor inertia, motor friction), a rigid mode and the
+//!   reduced model (4); RK4 and semi-implicit Euler.
+//! - [`stability`]: the step bound, checked before a run.
+//! - [`sim`]: the multi-rate loop (plant step, torque loop, controller, F/T
+//!   sensor; zero-order holds, noise, delays, faults), split into
+//!   [`Simulator::prepare`] and [`Simulator::advance`].
+//! - [`controller`]: the plug-in traits [`CartesianController`] and
+//!   [`ControllerFactory`], and the [`GravityPd`] stand-in.
+//! - [`environment`]: external wrench profiles and passive contact planes.
+//! - [`robot`], [`scenario`]: robot and scenario files (TOML).
+//! - [`runner`]: [`run_scenario`] (CSV + `summary.json`) and [`bench_sim`].
+//!
+//! Default integrator and step: RK4 at 9 kHz (3 plant steps per 3 kHz
+//! torque-loop tick). For the LWR-like arm its stability bound is set by the
+//! real eigenvalue `≈ −2.0·10⁴ s⁻¹` of link 7 against its joint damping
+//! (8.6 kHz minimum with the safety factor); the bench run (10 s, 40 mm
+//! setpoint steps) stays within ~6e-8 rad of a 36 kHz run at ~35× real time,
+//! 2.5 µs per plant step. The semi-implicit scheme runs from ~4.5 kHz at
+//! ~0.7 µs per step, first order (~1.8e-5 rad off at 6 kHz).
+#![deny(missing_docs)]
+
+pub mod controller;
+pub mod environment;
+pub mod error;
+pub mod faults;
+pub mod plant;
+pub mod robot;
+pub mod runner;
+pub mod scenario;
+pub mod sim;
+pub mod stability;
+pub mod trajectory;
+
+pub use controller::{
+    BuildContext, CartesianController, ControllerFactory, ControllerInput, GravityPd,
+    GravityPdEvent, GravityPdFactory, InitialState, PdGains,
+};
+pub use environment::{ContactPlane, Environment, ProfileShape, WrenchProfile};
+pub use error::SimError;
+pub use faults::{FaultReport, SaturationReport};
+pub use plant::{Energy, Integrator, Plant, PlantMode, PlantState};
+pub use robot::{load_robot, robot_dof, Robot, RobotParams};
+pub use runner::{
+    bench_sim, default_bench_scenario, run_scenario, run_scenario_file, BenchSim, Log, Progress,
+    Run, RunStats, Summary,
+};
+pub use scenario::{Scenario, ScenarioSpec};
+pub use sim::{JointReading, Schedule, Simulator, Truth};
+pub use stability::{step_bound, StepBound};
+pub use trajectory::{pose_error, Segment, SegmentKind, Setpoint, Trajectory};

@@ -1,0 +1,533 @@
+//! The flexible-joint plant (1)–(2), its rigid and reduced variants, and the
+//! fixed-step integrators.
+//!
+//! Flexible mode (Spong's model with joint damping and motor friction):
+//!
+//! - link side `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ_s + τ_ext`,
+//! - motor side `B θ̈ + τ_s = τ_m − τ_f(θ̇)`,
+//! - joint torque `τ_s = K (θ − q) + D (θ̇ − q̇)`,
+//! - motor friction `τ_f(θ̇) = F_v θ̇ + F_c tanh(θ̇/ε)` (per joint),
+//! - `τ_ext = Jᵀ F_ext` from the [`Environment`].
+//!
+//! The torque *sensor* reads the elastic part `τ = K (θ − q)` only (the
+//! deflection of the strain-gauge element); the damping torque
+//! `D (θ̇ − q̇)` is internal to the joint. This is the `τ` of (3) and of the
+//! reduced model (4).
+//!
+//! Rigid mode (no elasticity, `θ ≡ q`): `(M + B) q̈ + C q̇ + g = τ_m − τ_f(q̇) + τ_ext`.
+//! Reduced mode, the singular-perturbation model (4) with an ideal torque
+//! loop: `M̄ q̈ + C q̇ + g = τ_m + τ_ext` with `M̄ = M + (I + K_T)⁻¹ B`, no
+//! friction, where the simulator feeds `τ_m = τ_d`.
+//!
+//! Nothing here allocates after [`Plant::new`].
+
+use impedance_rbd::{all_terms, forward_dynamics, Data, Model, Placement};
+use nalgebra::{Cholesky, SMatrix, SVector, Vector3, Vector6};
+
+use crate::environment::Environment;
+use crate::error::SimError;
+use crate::robot::RobotParams;
+
+/// Which equations of motion the plant integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantMode {
+    /// Elastic joints (1)–(2), state `(q, q̇, θ, θ̇)`.
+    Flexible,
+    /// Rigid joints, motor inertia added to `M`, friction on `q̇`.
+    Rigid,
+    /// The reduced model (4): `M̄ = M + (I + K_T)⁻¹ B`, no friction.
+    Reduced,
+}
+
+impl PlantMode {
+    /// Lower-case name, as in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantMode::Flexible => "flexible",
+            PlantMode::Rigid => "rigid",
+            PlantMode::Reduced => "reduced",
+        }
+    }
+}
+
+/// Fixed-step integration scheme.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Classical fourth-order Runge–Kutta, four dynamics evaluations a step.
+    Rk4,
+    /// Semi-implicit (symplectic) Euler: velocities first, then positions
+    /// with the new velocities; the joint spring, the contact and the
+    /// rigid-body terms explicit, the joint damping `D` and the friction
+    /// (linearised) implicit. One dynamics evaluation and one Cholesky
+    /// factorisation a step; first order.
+    SemiImplicit,
+}
+
+impl Integrator {
+    /// Name as in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Rk4 => "rk4",
+            Integrator::SemiImplicit => "semi_implicit",
+        }
+    }
+}
+
+/// State of the plant. In rigid and reduced mode `θ = q`, `θ̇ = q̇`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantState<const N: usize> {
+    /// Link positions `q`, rad.
+    pub q: SVector<f64, N>,
+    /// Link velocities `q̇`, rad/s.
+    pub qd: SVector<f64, N>,
+    /// Motor positions `θ` (after the gear), rad.
+    pub theta: SVector<f64, N>,
+    /// Motor velocities `θ̇`, rad/s.
+    pub theta_dot: SVector<f64, N>,
+}
+
+impl<const N: usize> PlantState<N> {
+    /// At rest at `q` with relaxed springs (`θ = q`).
+    pub fn at_rest(q: SVector<f64, N>) -> Self {
+        Self {
+            q,
+            qd: SVector::zeros(),
+            theta: q,
+            theta_dot: SVector::zeros(),
+        }
+    }
+
+    /// `self + h · d`.
+    #[inline]
+    pub fn add_scaled(&self, h: f64, d: &Self) -> Self {
+        Self {
+            q: self.q + d.q * h,
+            qd: self.qd + d.qd * h,
+            theta: self.theta + d.theta * h,
+            theta_dot: self.theta_dot + d.theta_dot * h,
+        }
+    }
+
+    /// Whether every component is finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        (self.q.sum() + self.qd.sum() + self.theta.sum() + self.theta_dot.sum()).is_finite()
+    }
+}
+
+/// Mechanical energy of the plant, J.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Energy {
+    /// `½ q̇ᵀ M q̇` (rigid/reduced mode: `½ q̇ᵀ (M + B) q̇`, with the mode's `B`).
+    pub link_kinetic: f64,
+    /// `½ θ̇ᵀ B θ̇` (flexible mode only).
+    pub motor_kinetic: f64,
+    /// `½ (θ − q)ᵀ K (θ − q)` (flexible mode only).
+    pub spring: f64,
+    /// `−gᵀ Σ m_i c_i`, zero at the world origin.
+    pub gravity: f64,
+}
+
+impl Energy {
+    /// The sum of all terms.
+    pub fn total(&self) -> f64 {
+        self.link_kinetic + self.motor_kinetic + self.spring + self.gravity
+    }
+}
+
+/// The plant: model, parameters, environment, state and integrator.
+#[derive(Clone, Debug)]
+pub struct Plant<const N: usize> {
+    /// Rigid-body model of the links.
+    pub model: Model<N>,
+    /// Joint parameters in force (after the scenario's scalings).
+    pub params: RobotParams<N>,
+    /// Equations of motion.
+    pub mode: PlantMode,
+    /// External wrenches and contacts.
+    pub env: Environment,
+    /// Integration scheme.
+    pub integrator: Integrator,
+    /// Step, s.
+    pub dt: f64,
+    /// Current state.
+    pub state: PlantState<N>,
+    /// Steps taken; the time is `step · dt`.
+    pub step: u64,
+    /// Whether motor friction is simulated.
+    pub friction: bool,
+    /// Workspace of the dynamics algorithms.
+    data: Data<N>,
+    /// Inertia added to `M` on the diagonal: `B` (rigid), `(I + K_T)⁻¹ B`
+    /// (reduced), zero (flexible).
+    b_link: SVector<f64, N>,
+}
+
+/// Result of one link-side dynamics evaluation.
+struct LinkAccel<const N: usize> {
+    qdd: SVector<f64, N>,
+}
+
+impl<const N: usize> Plant<N> {
+    /// A plant at `state`, time 0.
+    pub fn new(
+        model: Model<N>,
+        params: RobotParams<N>,
+        mode: PlantMode,
+        integrator: Integrator,
+        dt: f64,
+        state: PlantState<N>,
+    ) -> Self {
+        let data = model.make_data();
+        let b_link = match mode {
+            PlantMode::Flexible => SVector::zeros(),
+            PlantMode::Rigid => params.b,
+            PlantMode::Reduced => params.torque_loop().scaled_motor_inertia(&params.b),
+        };
+        let mut p = Self {
+            model,
+            params,
+            mode,
+            env: Environment::default(),
+            integrator,
+            dt,
+            state,
+            step: 0,
+            friction: mode != PlantMode::Reduced,
+            data,
+            b_link,
+        };
+        p.project_state();
+        p
+    }
+
+    /// Simulated time `step · dt`, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// The inertia added to `M` in rigid and reduced mode (zero when flexible).
+    pub fn added_inertia(&self) -> &SVector<f64, N> {
+        &self.b_link
+    }
+
+    /// In rigid and reduced mode, `θ := q`, `θ̇ := q̇`.
+    fn project_state(&mut self) {
+        if self.mode != PlantMode::Flexible {
+            self.state.theta = self.state.q;
+            self.state.theta_dot = self.state.qd;
+        }
+    }
+
+    /// Elastic joint torque `τ = K (θ − q)`, what the torque sensors measure
+    /// (zero in rigid and reduced mode, where the simulator reports the
+    /// transmitted torque instead).
+    #[inline]
+    pub fn spring_torque(&self) -> SVector<f64, N> {
+        self.params
+            .k
+            .component_mul(&(self.state.theta - self.state.q))
+    }
+
+    /// Its rate `τ̇ = K (θ̇ − q̇)`.
+    #[inline]
+    pub fn spring_torque_rate(&self) -> SVector<f64, N> {
+        self.params
+            .k
+            .component_mul(&(self.state.theta_dot - self.state.qd))
+    }
+
+    #[inline]
+    fn friction_torque(&self, v: &SVector<f64, N>) -> SVector<f64, N> {
+        if !self.friction {
+            return SVector::zeros();
+        }
+        SVector::from_fn(|i, _| self.params.friction(i, v[i]).0)
+    }
+
+    /// `q̈` for the applied joint torque `tau` (excluding `τ_ext`), adding
+    /// the environment and, in rigid/reduced mode, the motor inertia.
+    #[inline]
+    fn link_accel(
+        &mut self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Option<LinkAccel<N>> {
+        if self.mode == PlantMode::Flexible && !self.env.active(t) {
+            let qdd = forward_dynamics(&self.model, &mut self.data, q, qd, tau).ok()?;
+            return Some(LinkAccel { qdd: *qdd });
+        }
+        all_terms(&self.model, &mut self.data, q, qd);
+        let mut rhs = tau - self.data.nle;
+        if self.env.active(t) {
+            let w = self.ee_wrench_from_data(t, qd);
+            rhs += self.data.j.transpose() * w;
+        }
+        let mut m = self.data.m;
+        for i in 0..N {
+            m[(i, i)] += self.b_link[i];
+        }
+        let chol = Cholesky::new(m)?;
+        chol.solve_mut(&mut rhs);
+        Some(LinkAccel { qdd: rhs })
+    }
+
+    /// External wrench from the kinematics in `self.data` (after FK and `J`).
+    #[inline]
+    fn ee_wrench_from_data(&self, t: f64, qd: &SVector<f64, N>) -> Vector6<f64> {
+        let p = self.data.o_m_ee.trans;
+        let v = self.data.j.fixed_rows::<3>(0) * qd;
+        self.env.wrench(t, &p, &Vector3::new(v[0], v[1], v[2]))
+    }
+
+    /// Time derivative of the state at `(t, s)` under the motor torque `tau_m`.
+    ///
+    /// # Errors
+    /// `None` if the inertia matrix cannot be factorised.
+    pub fn derivative(
+        &mut self,
+        t: f64,
+        s: &PlantState<N>,
+        tau_m: &SVector<f64, N>,
+    ) -> Option<PlantState<N>> {
+        match self.mode {
+            PlantMode::Flexible => {
+                let p = &self.params;
+                let tau_s =
+                    p.k.component_mul(&(s.theta - s.q)) + p.d.component_mul(&(s.theta_dot - s.qd));
+                let a = self.link_accel(t, &s.q, &s.qd, &tau_s)?;
+                let tf = self.friction_torque(&s.theta_dot);
+                let thdd = (tau_m - tf - tau_s).component_div(&self.params.b);
+                Some(PlantState {
+                    q: s.qd,
+                    qd: a.qdd,
+                    theta: s.theta_dot,
+                    theta_dot: thdd,
+                })
+            }
+            PlantMode::Rigid | PlantMode::Reduced => {
+                let tau = tau_m - self.friction_torque(&s.qd);
+                let a = self.link_accel(t, &s.q, &s.qd, &tau)?;
+                Some(PlantState {
+                    q: s.qd,
+                    qd: a.qdd,
+                    theta: s.qd,
+                    theta_dot: a.qdd,
+                })
+            }
+        }
+    }
+
+    /// Integrates one step under the motor torque `tau_m` (held constant over
+    /// the step).
+    ///
+    /// # Errors
+    /// [`SimError::Dynamics`] if `M` cannot be factorised,
+    /// [`SimError::NonFinite`] if the new state is not finite; the state is
+    /// then left at the last finite value and the run should stop.
+    pub fn advance(&mut self, tau_m: &SVector<f64, N>) -> Result<(), SimError> {
+        let t = self.time();
+        let fail = |step| SimError::Dynamics { t, step };
+        let next = match self.integrator {
+            Integrator::Rk4 => {
+                let h = self.dt;
+                let x = self.state;
+                let step = self.step;
+                let nonfinite = SimError::NonFinite {
+                    t,
+                    step,
+                    what: "plant state",
+                };
+                let k1 = self.derivative(t, &x, tau_m).ok_or(fail(step))?;
+                let x2 = x.add_scaled(0.5 * h, &k1);
+                if !x2.is_finite() {
+                    return Err(nonfinite);
+                }
+                let k2 = self.derivative(t + 0.5 * h, &x2, tau_m).ok_or(fail(step))?;
+                let x3 = x.add_scaled(0.5 * h, &k2);
+                if !x3.is_finite() {
+                    return Err(nonfinite);
+                }
+                let k3 = self.derivative(t + 0.5 * h, &x3, tau_m).ok_or(fail(step))?;
+                let x4 = x.add_scaled(h, &k3);
+                if !x4.is_finite() {
+                    return Err(nonfinite);
+                }
+                let k4 = self.derivative(t + h, &x4, tau_m).ok_or(fail(step))?;
+                let h6 = h / 6.0;
+                PlantState {
+                    q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * h6,
+                    qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * h6,
+                    theta: x.theta + (k1.theta + (k2.theta + k3.theta) * 2.0 + k4.theta) * h6,
+                    theta_dot: x.theta_dot
+                        + (k1.theta_dot + (k2.theta_dot + k3.theta_dot) * 2.0 + k4.theta_dot) * h6,
+                }
+            }
+            Integrator::SemiImplicit => self.semi_implicit(t, tau_m).ok_or(fail(self.step))?,
+        };
+        if !next.is_finite() {
+            return Err(SimError::NonFinite {
+                t,
+                step: self.step,
+                what: "plant state",
+            });
+        }
+        self.state = next;
+        self.step += 1;
+        Ok(())
+    }
+
+    /// One semi-implicit Euler step.
+    ///
+    /// Flexible mode, with `δ = θ − q`, `G = D`, `F'` the friction slope and
+    /// everything else at the start of the step:
+    /// `M Δq̇ = h (K δ + D (δ̇ + Δθ̇ − Δq̇) − nle + τ_ext)`,
+    /// `B Δθ̇ = h (τ_m − τ_f − F' Δθ̇ − K δ − D (δ̇ + Δθ̇ − Δq̇))`;
+    /// eliminating `Δθ̇ = (r₂ + h D Δq̇) / W`, `W = B + h D + h F'`, leaves
+    /// `(M + diag(h D (B + h F') / W)) Δq̇ = r₁ + h D r₂ / W`, symmetric
+    /// positive definite. Then `q' = q + h q̇'`, `θ' = θ + h θ̇'`.
+    fn semi_implicit(&mut self, t: f64, tau_m: &SVector<f64, N>) -> Option<PlantState<N>> {
+        let h = self.dt;
+        let x = self.state;
+        all_terms(&self.model, &mut self.data, &x.q, &x.qd);
+        let mut tau_ext = SVector::<f64, N>::zeros();
+        if self.env.active(t) {
+            let w = self.ee_wrench_from_data(t, &x.qd);
+            tau_ext = self.data.j.transpose() * w;
+        }
+        let mut m: SMatrix<f64, N, N> = self.data.m;
+        let p = &self.params;
+        match self.mode {
+            PlantMode::Flexible => {
+                let delta = x.theta - x.q;
+                let delta_dot = x.theta_dot - x.qd;
+                let tau_s = p.k.component_mul(&delta) + p.d.component_mul(&delta_dot);
+                let mut r1 = (tau_s - self.data.nle + tau_ext) * h;
+                let mut r2 = SVector::<f64, N>::zeros();
+                let mut w = SVector::<f64, N>::zeros();
+                for i in 0..N {
+                    let (tf, slope) = if self.friction {
+                        p.friction(i, x.theta_dot[i])
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    r2[i] = h * (tau_m[i] - tf - tau_s[i]);
+                    let hd = h * p.d[i];
+                    w[i] = p.b[i] + hd + h * slope;
+                    m[(i, i)] += hd * (p.b[i] + h * slope) / w[i];
+                    r1[i] += hd * r2[i] / w[i];
+                }
+                let chol = Cholesky::new(m)?;
+                chol.solve_mut(&mut r1);
+                let dqd = r1;
+                let dthd = SVector::<f64, N>::from_fn(|i, _| (r2[i] + h * p.d[i] * dqd[i]) / w[i]);
+                let qd = x.qd + dqd;
+                let theta_dot = x.theta_dot + dthd;
+                Some(PlantState {
+                    q: x.q + qd * h,
+                    qd,
+                    theta: x.theta + theta_dot * h,
+                    theta_dot,
+                })
+            }
+            PlantMode::Rigid | PlantMode::Reduced => {
+                let mut r = SVector::<f64, N>::zeros();
+                for i in 0..N {
+                    let (tf, slope) = if self.friction {
+                        p.friction(i, x.qd[i])
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    r[i] = h * (tau_m[i] - tf - self.data.nle[i] + tau_ext[i]);
+                    m[(i, i)] += self.b_link[i] + h * slope;
+                }
+                let chol = Cholesky::new(m)?;
+                chol.solve_mut(&mut r);
+                let qd = x.qd + r;
+                let q = x.q + qd * h;
+                Some(PlantState {
+                    q,
+                    qd,
+                    theta: q,
+                    theta_dot: qd,
+                })
+            }
+        }
+    }
+
+    /// Mechanical energy of the current state.
+    pub fn energy(&mut self) -> Energy {
+        let s = self.state;
+        all_terms(&self.model, &mut self.data, &s.q, &s.qd);
+        let mut m = self.data.m;
+        for i in 0..N {
+            m[(i, i)] += self.b_link[i];
+        }
+        let g = self.model.gravity();
+        let mut h = Vector3::zeros();
+        for inertia in &self.data.inertia {
+            h += inertia.h;
+        }
+        let (motor_kinetic, spring) = if self.mode == PlantMode::Flexible {
+            let d = s.theta - s.q;
+            (
+                0.5 * s.theta_dot.dot(&self.params.b.component_mul(&s.theta_dot)),
+                0.5 * d.dot(&self.params.k.component_mul(&d)),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        Energy {
+            link_kinetic: 0.5 * s.qd.dot(&(m * s.qd)),
+            motor_kinetic,
+            spring,
+            gravity: -g.dot(&h),
+        }
+    }
+
+    /// End-effector placement, its twist `[v; ω]` and the external wrench at
+    /// the current state and time (one kinematics pass).
+    pub fn ee_state(&mut self) -> (Placement, Vector6<f64>, Vector6<f64>) {
+        let s = self.state;
+        impedance_rbd::ee_jacobian(&self.model, &mut self.data, &s.q);
+        let twist = self.data.j * s.qd;
+        let t = self.time();
+        let w = if self.env.active(t) {
+            self.ee_wrench_from_data(t, &s.qd)
+        } else {
+            Vector6::zeros()
+        };
+        (self.data.o_m_ee, twist, w)
+    }
+
+    /// Gravity torque `g(q)` at the current state.
+    pub fn gravity_torque(&mut self) -> SVector<f64, N> {
+        *impedance_rbd::gravity(&self.model, &mut self.data, &self.state.q)
+    }
+
+    /// The joint-space inertia `M(q)` at the current state (without `B`).
+    pub fn mass_matrix(&mut self) -> SMatrix<f64, N, N> {
+        *impedance_rbd::crba(&self.model, &mut self.data, &self.state.q)
+    }
+
+    /// End-effector Jacobian at the current state.
+    pub fn jacobian(&mut self) -> SMatrix<f64, 6, N> {
+        *impedance_rbd::ee_jacobian(&self.model, &mut self.data, &self.state.q)
+    }
+
+    /// Torque transmitted to the links, `M q̈ + C q̇ + g − τ_ext`, for rigid
+    /// and reduced mode (what an ideal joint torque sensor between motor and
+    /// link reads): `τ_m − τ_f(q̇) − B q̈`.
+    pub fn transmitted_torque(&mut self, tau_m: &SVector<f64, N>) -> SVector<f64, N> {
+        let t = self.time();
+        let s = self.state;
+        let tf = self.friction_torque(&s.qd);
+        match self.derivative(t, &s, tau_m) {
+            Some(d) => tau_m - tf - self.b_link.component_mul(&d.qd),
+            None => tau_m - tf,
+        }
+    }
+}

@@ -1,0 +1,715 @@
+//! The multi-rate simulator: plant, sensors, faults, joint torque loop and
+//! setpoint, with the controller called in between [`Simulator::prepare`]
+//! and [`Simulator::advance`] (the split of MuJoCo's `mj_step1`/`mj_step2`).
+//!
+//! Per plant step `k` (time `t = k·dt`), every rate a zero-order hold and an
+//! integer number of plant steps:
+//!
+//! 1. `prepare()`: at torque-loop ticks the joint sensors are sampled
+//!    (`q`, `q̇`, `τ`, `τ̇`, with noise, delay and faults); at F/T ticks the
+//!    force/torque sensor; at controller ticks the setpoint is evaluated and
+//!    the [`ControllerInput`] assembled. Returns whether the controller runs
+//!    (a controller tick that is not a lost cycle).
+//! 2. the controller writes `τ_d` (or not: `τ_d` is held);
+//! 3. `advance(&τ_d)`: at torque ticks the torque loop (3) turns `τ_d` into
+//!    `τ_m` (rigid/reduced mode: `τ_m = τ_d`), clamped at `±τ_max`; then the
+//!    plant integrates one step with `τ_m` held.
+//!
+//! Nothing allocates after [`Simulator::new`].
+
+use impedance_control::JointTorqueController;
+use impedance_rbd::Placement;
+use nalgebra::{SVector, Vector3, Vector6};
+
+use crate::controller::{CartesianController, ControllerInput, InitialState};
+use crate::environment::{ContactPlane, Environment, ProfileShape, WrenchProfile};
+use crate::error::SimError;
+use crate::faults::{Fault, SaturationReport};
+use crate::plant::{Integrator, Plant, PlantMode, PlantState};
+use crate::robot::Robot;
+use crate::scenario::{
+    DropoutMode, FaultKindSpec, FrameSpecName, InitialKind, MethodSpec, ModeSpec, Scenario,
+    SegmentKindSpec, ShapeSpec,
+};
+use crate::stability::step_bound;
+use crate::trajectory::{Segment, SegmentKind, Setpoint, Trajectory};
+
+/// A small deterministic generator (xoshiro256**) with Gaussian samples.
+#[derive(Clone, Debug)]
+pub struct NoiseRng {
+    s: [u64; 4],
+    spare: Option<f64>,
+}
+
+impl NoiseRng {
+    /// Seeded through SplitMix64, so every seed gives a valid state.
+    pub fn new(seed: u64) -> Self {
+        let mut z = seed;
+        let mut next = || {
+            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut x = z;
+            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            x ^ (x >> 31)
+        };
+        Self {
+            s: [next(), next(), next(), next()],
+            spare: None,
+        }
+    }
+
+    /// Next 64 random bits.
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
+    /// Uniform in `(0, 1]`.
+    #[inline]
+    fn unit(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Standard normal (Box–Muller, both samples used).
+    #[inline]
+    pub fn normal(&mut self) -> f64 {
+        if let Some(x) = self.spare.take() {
+            return x;
+        }
+        let r = (-2.0 * self.unit().ln()).sqrt();
+        let phi = 2.0 * std::f64::consts::PI * self.unit();
+        self.spare = Some(r * phi.sin());
+        r * phi.cos()
+    }
+}
+
+/// One sample of the joint sensors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointReading<const N: usize> {
+    /// Link positions, rad.
+    pub q: SVector<f64, N>,
+    /// Link velocities, rad/s.
+    pub qd: SVector<f64, N>,
+    /// Joint torques, N·m.
+    pub tau: SVector<f64, N>,
+    /// Joint torque rates, N·m/s.
+    pub tau_dot: SVector<f64, N>,
+}
+
+/// Plant steps between two ticks of each loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Schedule {
+    /// Torque loop and joint sensors.
+    pub torque: u64,
+    /// Cartesian controller.
+    pub controller: u64,
+    /// Force/torque sensor.
+    pub ft: u64,
+}
+
+/// True (not measured) end-effector quantities at the last controller or
+/// F/T tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Truth {
+    /// Time, s.
+    pub t: f64,
+    /// End-effector pose.
+    pub x: Placement,
+    /// End-effector twist `[v; ω]`, world axes.
+    pub twist: Vector6<f64>,
+    /// External wrench on the end effector.
+    pub f_ext: Vector6<f64>,
+}
+
+/// The multi-rate simulator of one scenario.
+#[derive(Clone, Debug)]
+pub struct Simulator<const N: usize> {
+    /// The plant.
+    pub plant: Plant<N>,
+    /// Robot as loaded (unscaled parameters).
+    pub robot: Robot<N>,
+    /// Initial state.
+    pub initial: InitialState<N>,
+    /// Loop periods in plant steps.
+    pub schedule: Schedule,
+    /// Controller period, s.
+    pub controller_dt: f64,
+    /// Total plant steps of the scenario.
+    pub total_steps: u64,
+    torque_loop: Option<JointTorqueController<N>>,
+    saturation: bool,
+    trajectory: Trajectory,
+    noise: NoiseConfig,
+    rng: NoiseRng,
+    faults: Vec<Fault>,
+    sat: [SaturationReport; N],
+    /// Last sample (after faults), before delay.
+    sample: JointReading<N>,
+    /// Reading the loops use (the sample, or the previous one if delayed).
+    reading: JointReading<N>,
+    ft_sample: Vector6<f64>,
+    ft_reading: Vector6<f64>,
+    input: ControllerInput<N>,
+    setpoint: Setpoint,
+    truth: Truth,
+    tau_d: SVector<f64, N>,
+    tau_m: SVector<f64, N>,
+    controller_due: bool,
+    cycles: u64,
+    lost_cycles: u64,
+    nonfinite_commands: u64,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct NoiseConfig {
+    q: f64,
+    qd: f64,
+    tau: f64,
+    tau_dot: f64,
+    force: f64,
+    moment: f64,
+    q_delay: bool,
+    tau_delay: bool,
+    ft_delay: bool,
+}
+
+impl<const N: usize> Simulator<N> {
+    /// Builds the simulator of `scenario` for `robot`: initial state,
+    /// scaled parameters, environment, schedule, and the step check.
+    ///
+    /// # Errors
+    /// Lists of the wrong length, joint indices out of range, and
+    /// [`SimError::Unstable`] if the step violates the integrator's
+    /// stability bound ([`crate::stability`]).
+    pub fn new(scenario: &Scenario, robot: Robot<N>) -> Result<Self, SimError> {
+        let file = scenario.file.display().to_string();
+        let s = &scenario.spec;
+        let deg = std::f64::consts::PI / 180.0;
+        let q = match (&s.initial.q_deg, &s.initial.q) {
+            (Some(_), Some(_)) => {
+                return Err(SimError::invalid(
+                    &file,
+                    "initial",
+                    "give at most one of `q_deg` and `q`",
+                ))
+            }
+            (Some(v), None) => crate::robot::to_vector::<N>(&file, "initial.q_deg", v)? * deg,
+            (None, Some(v)) => crate::robot::to_vector::<N>(&file, "initial.q", v)?,
+            (None, None) => robot.q0,
+        };
+        let qd = match &s.initial.qd {
+            Some(v) => crate::robot::to_vector::<N>(&file, "initial.qd", v)?,
+            None => SVector::zeros(),
+        };
+        for (i, f) in s.faults.iter().enumerate() {
+            if let Some(js) = &f.joints {
+                if let Some(j) = js.iter().find(|&&j| j == 0 || j > N) {
+                    return Err(SimError::invalid(
+                        &file,
+                        format!("faults[{i}].joints"),
+                        format!("joint {j} does not exist: joints are numbered 1 to {N}"),
+                    ));
+                }
+            }
+        }
+        let mut params = robot.params.clone();
+        let p = &s.plant;
+        params.k *= p.stiffness_scale;
+        params.d *= p.damping_scale;
+        params.coulomb *= p.friction_scale;
+        params.viscous *= p.friction_scale;
+        params.k_s *= p.k_s_scale;
+        let mode = match p.mode {
+            ModeSpec::Flexible => PlantMode::Flexible,
+            ModeSpec::Rigid => PlantMode::Rigid,
+            ModeSpec::Reduced => PlantMode::Reduced,
+        };
+        let integrator = match s.integrator.method {
+            MethodSpec::Rk4 => Integrator::Rk4,
+            MethodSpec::SemiImplicit => Integrator::SemiImplicit,
+        };
+        let dt = scenario.dt();
+        let mut plant = Plant::new(
+            robot.model.clone(),
+            params.clone(),
+            mode,
+            integrator,
+            dt,
+            PlantState {
+                q,
+                qd,
+                theta: q,
+                theta_dot: qd,
+            },
+        );
+        plant.friction = mode != PlantMode::Reduced && p.friction_scale > 0.0;
+        let relaxed = s.initial.state == Some(InitialKind::Relaxed);
+        if mode == PlantMode::Flexible && !relaxed {
+            let g = plant.gravity_torque();
+            plant.state.theta = q + g.component_div(&params.k);
+        }
+        let (x0, _, _) = plant.ee_state();
+        // Environment.
+        let mut env = Environment::default();
+        for w in &s.environment.wrench {
+            let f = w.force.unwrap_or([0.0; 3]);
+            let m = w.moment.unwrap_or([0.0; 3]);
+            env.wrenches.push(WrenchProfile {
+                shape: match w.shape {
+                    ShapeSpec::Constant => ProfileShape::Constant,
+                    ShapeSpec::Step => ProfileShape::Step,
+                    ShapeSpec::Ramp => ProfileShape::Ramp,
+                    ShapeSpec::Sine => ProfileShape::Sine {
+                        frequency: w.frequency.unwrap_or(0.0),
+                        phase: w.phase.unwrap_or(0.0),
+                    },
+                },
+                start: w.start,
+                end: w.end.unwrap_or(f64::INFINITY),
+                wrench: Vector6::new(f[0], f[1], f[2], m[0], m[1], m[2]),
+            });
+        }
+        for pl in &s.environment.plane {
+            let mut point = Vector3::from(pl.point);
+            if pl.relative_to == Some(FrameSpecName::InitialEe) {
+                point += x0.trans;
+            }
+            env.planes.push(ContactPlane {
+                point,
+                normal: Vector3::from(pl.normal).normalize(),
+                stiffness: pl.stiffness,
+                damping: pl.damping,
+            });
+        }
+        plant.env = env;
+        // Step check at the initial state.
+        let bound = step_bound(&mut plant, integrator);
+        if dt > bound.dt_max {
+            return Err(SimError::Unstable {
+                file,
+                key: scenario.dt_key().into(),
+                integrator: integrator.name(),
+                dt,
+                dt_max: bound.dt_max,
+                rate_min: 1.0 / bound.dt_max,
+                detail: bound.detail,
+            });
+        }
+        let schedule = Schedule {
+            torque: scenario.steps_per("rates.torque", 1.0 / s.rates.torque)?,
+            controller: scenario.steps_per("rates.controller", 1.0 / s.rates.controller)?,
+            ft: scenario.steps_per("rates.ft_period", s.rates.ft_period)?,
+        };
+        let total_steps = (s.duration / dt).round() as u64;
+        let segments: Vec<Segment> = s
+            .trajectory
+            .iter()
+            .map(|g| Segment {
+                kind: match g.kind {
+                    SegmentKindSpec::Hold => SegmentKind::Hold,
+                    SegmentKindSpec::Step => SegmentKind::Step,
+                    SegmentKindSpec::Ramp => SegmentKind::Ramp,
+                    SegmentKindSpec::Smooth => SegmentKind::Smooth,
+                },
+                duration: g.duration,
+                offset: Vector3::from(g.offset.unwrap_or([0.0; 3])),
+                rotation: Vector3::from(g.rotation.unwrap_or([0.0; 3])),
+            })
+            .collect();
+        let trajectory = Trajectory::new(&x0, &segments);
+        let n = &s.sensors;
+        let noise = NoiseConfig {
+            q: n.q_noise,
+            qd: n.qd_noise,
+            tau: n.tau_noise,
+            tau_dot: n.tau_dot_noise,
+            force: n.force_noise,
+            moment: n.moment_noise,
+            q_delay: n.q_delay,
+            tau_delay: n.tau_delay,
+            ft_delay: n.ft_delay,
+        };
+        let torque_loop =
+            (mode == PlantMode::Flexible && p.torque_loop).then(|| params.torque_loop());
+        let initial = InitialState {
+            q: plant.state.q,
+            qd: plant.state.qd,
+            theta: plant.state.theta,
+            theta_dot: plant.state.theta_dot,
+            x0,
+        };
+        let g0 = plant.gravity_torque();
+        let mut sim = Self {
+            plant,
+            robot,
+            initial,
+            schedule,
+            controller_dt: 1.0 / s.rates.controller,
+            total_steps,
+            torque_loop,
+            saturation: p.saturation,
+            trajectory,
+            noise,
+            rng: NoiseRng::new(n.seed),
+            faults: s.faults.iter().map(|f| Fault::from_spec(f, N)).collect(),
+            sat: core::array::from_fn(|i| SaturationReport {
+                joint: i + 1,
+                ..Default::default()
+            }),
+            sample: JointReading {
+                q,
+                qd,
+                tau: SVector::zeros(),
+                tau_dot: SVector::zeros(),
+            },
+            reading: JointReading {
+                q,
+                qd,
+                tau: SVector::zeros(),
+                tau_dot: SVector::zeros(),
+            },
+            ft_sample: Vector6::zeros(),
+            ft_reading: Vector6::zeros(),
+            input: ControllerInput::zero(),
+            setpoint: Setpoint {
+                pose: x0,
+                twist: Vector6::zeros(),
+                accel: Vector6::zeros(),
+            },
+            truth: Truth {
+                t: 0.0,
+                x: x0,
+                twist: Vector6::zeros(),
+                f_ext: Vector6::zeros(),
+            },
+            tau_d: g0,
+            tau_m: g0,
+            controller_due: false,
+            cycles: 0,
+            lost_cycles: 0,
+            nonfinite_commands: 0,
+        };
+        // The "previous sample" for a delayed first reading is the true state.
+        let truth = sim.true_joint_reading();
+        sim.sample = truth;
+        sim.reading = truth;
+        Ok(sim)
+    }
+
+    /// Simulated time, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.plant.time()
+    }
+
+    /// Whether the scenario's duration has been simulated.
+    #[inline]
+    pub fn done(&self) -> bool {
+        self.plant.step >= self.total_steps
+    }
+
+    /// What the controller reads (valid after a `prepare()` that returned `true`).
+    #[inline]
+    pub fn input(&self) -> &ControllerInput<N> {
+        &self.input
+    }
+
+    /// The desired joint torque in force, N·m.
+    #[inline]
+    pub fn tau_d(&self) -> &SVector<f64, N> {
+        &self.tau_d
+    }
+
+    /// The motor torque in force, N·m.
+    #[inline]
+    pub fn tau_m(&self) -> &SVector<f64, N> {
+        &self.tau_m
+    }
+
+    /// The joint-sensor reading the loops use.
+    #[inline]
+    pub fn reading(&self) -> &JointReading<N> {
+        &self.reading
+    }
+
+    /// The F/T reading the controller gets.
+    #[inline]
+    pub fn ft_reading(&self) -> &Vector6<f64> {
+        &self.ft_reading
+    }
+
+    /// The setpoint at the last controller tick.
+    #[inline]
+    pub fn setpoint(&self) -> &Setpoint {
+        &self.setpoint
+    }
+
+    /// True end-effector quantities at the last controller or F/T tick.
+    #[inline]
+    pub fn truth(&self) -> &Truth {
+        &self.truth
+    }
+
+    /// Whether the step just prepared is a controller tick (run or lost).
+    #[inline]
+    pub fn is_controller_tick(&self) -> bool {
+        self.plant.step.is_multiple_of(self.schedule.controller)
+    }
+
+    /// Controller cycles run so far.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
+    }
+
+    /// Controller cycles lost to `lost_cycle` faults.
+    pub fn lost_cycles(&self) -> u64 {
+        self.lost_cycles
+    }
+
+    /// Non-finite `τ_d` commands replaced by the previous one.
+    pub fn nonfinite_commands(&self) -> u64 {
+        self.nonfinite_commands
+    }
+
+    /// The faults with their counters.
+    pub fn faults(&self) -> &[Fault] {
+        &self.faults
+    }
+
+    /// Saturation counters per joint.
+    pub fn saturation(&self) -> &[SaturationReport; N] {
+        &self.sat
+    }
+
+    /// The true joint torque: `K (θ − q)` (flexible), or the torque
+    /// transmitted to the links (rigid and reduced).
+    fn true_joint_reading(&mut self) -> JointReading<N> {
+        let s = self.plant.state;
+        let (tau, tau_dot) = if self.plant.mode == PlantMode::Flexible {
+            (self.plant.spring_torque(), self.plant.spring_torque_rate())
+        } else {
+            let tm = self.tau_m;
+            (self.plant.transmitted_torque(&tm), SVector::zeros())
+        };
+        JointReading {
+            q: s.q,
+            qd: s.qd,
+            tau,
+            tau_dot,
+        }
+    }
+
+    fn sample_joints(&mut self, t: f64) {
+        let mut r = self.true_joint_reading();
+        let nz = self.noise;
+        if nz.q + nz.qd + nz.tau + nz.tau_dot > 0.0 {
+            for i in 0..N {
+                r.q[i] += nz.q * self.rng.normal();
+                r.qd[i] += nz.qd * self.rng.normal();
+                r.tau[i] += nz.tau * self.rng.normal();
+                r.tau_dot[i] += nz.tau_dot * self.rng.normal();
+            }
+        }
+        let prev = self.sample;
+        for f in self.faults.iter_mut() {
+            if !f.active(t) {
+                continue;
+            }
+            let mut acted = true;
+            match f.kind {
+                FaultKindSpec::TorqueDropout => {
+                    for i in 0..N {
+                        if f.has_joint(i) {
+                            r.tau[i] = match f.mode {
+                                DropoutMode::Freeze => prev.tau[i],
+                                DropoutMode::Zero => 0.0,
+                            };
+                            r.tau_dot[i] = 0.0;
+                        }
+                    }
+                }
+                FaultKindSpec::TorqueSpike => {
+                    for i in 0..N {
+                        if f.has_joint(i) {
+                            r.tau[i] += f.magnitude;
+                        }
+                    }
+                }
+                FaultKindSpec::StuckPosition => {
+                    for i in 0..N {
+                        if f.has_joint(i) {
+                            r.q[i] = prev.q[i];
+                            r.qd[i] = 0.0;
+                        }
+                    }
+                }
+                _ => acted = false,
+            }
+            if acted {
+                f.hit(t);
+            }
+        }
+        self.sample = r;
+        self.reading.q = if nz.q_delay { prev.q } else { r.q };
+        self.reading.qd = if nz.q_delay { prev.qd } else { r.qd };
+        self.reading.tau = if nz.tau_delay { prev.tau } else { r.tau };
+        self.reading.tau_dot = if nz.tau_delay {
+            prev.tau_dot
+        } else {
+            r.tau_dot
+        };
+    }
+
+    fn update_truth(&mut self, t: f64) {
+        let (x, twist, f_ext) = self.plant.ee_state();
+        self.truth = Truth { t, x, twist, f_ext };
+    }
+
+    fn sample_ft(&mut self) {
+        let mut w = self.truth.f_ext;
+        let nz = self.noise;
+        if nz.force + nz.moment > 0.0 {
+            for i in 0..3 {
+                w[i] += nz.force * self.rng.normal();
+                w[i + 3] += nz.moment * self.rng.normal();
+            }
+        }
+        let prev = self.ft_sample;
+        self.ft_sample = w;
+        self.ft_reading = if nz.ft_delay { prev } else { w };
+    }
+
+    /// First half of a step: samples the sensors that are due and, at a
+    /// controller tick, assembles the controller input. Returns whether the
+    /// controller should run now (`false` between ticks and for lost cycles).
+    pub fn prepare(&mut self) -> bool {
+        let k = self.plant.step;
+        let t = self.time();
+        let sch = self.schedule;
+        let ctrl = k.is_multiple_of(sch.controller);
+        let ft = k.is_multiple_of(sch.ft);
+        if k.is_multiple_of(sch.torque) {
+            self.sample_joints(t);
+        }
+        if ctrl || ft {
+            self.update_truth(t);
+        }
+        if ft {
+            self.sample_ft();
+        }
+        self.controller_due = false;
+        if ctrl {
+            self.setpoint = self.trajectory.eval(t);
+            let mut lost = false;
+            for f in self.faults.iter_mut() {
+                if f.kind == FaultKindSpec::LostCycle && f.active(t) {
+                    f.hit(t);
+                    lost = true;
+                }
+            }
+            if lost {
+                self.lost_cycles += 1;
+            } else {
+                self.input = ControllerInput {
+                    t,
+                    dt: self.controller_dt,
+                    cycle: k / sch.controller,
+                    q: self.reading.q,
+                    qd: self.reading.qd,
+                    tau: self.reading.tau,
+                    f_ext: self.ft_reading,
+                    x_d: self.setpoint.pose,
+                    v_d: self.setpoint.twist,
+                    a_d: self.setpoint.accel,
+                };
+                self.controller_due = true;
+                self.cycles += 1;
+            }
+        }
+        self.controller_due
+    }
+
+    /// Takes a new desired torque (a non-finite one is counted and the
+    /// previous `τ_d` kept) and, at a torque tick, runs the torque loop and
+    /// the saturation to update `τ_m`.
+    pub fn command(&mut self, tau_d: &SVector<f64, N>) {
+        if tau_d.sum().is_finite() {
+            self.tau_d = *tau_d;
+        } else {
+            self.nonfinite_commands += 1;
+        }
+        if !self.plant.step.is_multiple_of(self.schedule.torque) {
+            return;
+        }
+        let t = self.time();
+        let mut tau_m = match &self.torque_loop {
+            Some(tl) => tl.update(&self.tau_d, &self.reading.tau, &self.reading.tau_dot),
+            None => self.tau_d,
+        };
+        if self.saturation {
+            let mut limit = self.plant.params.tau_max;
+            for f in self.faults.iter_mut() {
+                if f.kind == FaultKindSpec::TorqueLimit && f.active(t) {
+                    f.hit(t);
+                    for i in 0..N {
+                        if f.has_joint(i) {
+                            limit[i] *= f.scale;
+                        }
+                    }
+                }
+            }
+            for i in 0..N {
+                if tau_m[i].abs() > limit[i] {
+                    tau_m[i] = tau_m[i].clamp(-limit[i], limit[i]);
+                    let s = &mut self.sat[i];
+                    s.count += 1;
+                    s.first.get_or_insert(t);
+                    s.last = Some(t);
+                }
+            }
+        }
+        self.tau_m = tau_m;
+    }
+
+    /// Second half of a step: integrates the plant one step with `τ_m` held.
+    ///
+    /// # Errors
+    /// [`SimError::NonFinite`] or [`SimError::Dynamics`]; the run must stop.
+    pub fn integrate(&mut self) -> Result<(), SimError> {
+        let tm = self.tau_m;
+        self.plant.advance(&tm)
+    }
+
+    /// `command(tau_d)` then `integrate()`.
+    ///
+    /// # Errors
+    /// As [`Simulator::integrate`].
+    pub fn advance(&mut self, tau_d: &SVector<f64, N>) -> Result<(), SimError> {
+        self.command(tau_d);
+        self.integrate()
+    }
+
+    /// One whole plant step with `controller` (no events, no logging).
+    ///
+    /// # Errors
+    /// As [`Simulator::integrate`].
+    pub fn step_with<C: CartesianController<N>>(
+        &mut self,
+        controller: &mut C,
+    ) -> Result<(), SimError> {
+        let mut tau_d = self.tau_d;
+        if self.prepare() {
+            controller.update(&self.input, &mut tau_d);
+        }
+        self.advance(&tau_d)
+    }
+}

@@ -1,0 +1,43 @@
+//! No heap allocation in the simulation loop: plant steps with the torque
+//! loop, sensors (noise, delays, faults), the controller and logging.
+
+mod support;
+
+use impedance_sim::{GravityPd, GravityPdFactory, Run, Scenario};
+use support::root;
+
+fn steps_allocate(file: &str, steps: usize) -> u64 {
+    let sc = Scenario::load(&root().join("scenarios/sim").join(file)).expect("loads");
+    let mut run = Run::<7, GravityPd<7>>::new::<GravityPdFactory>(&sc).expect("builds");
+    // Warm up past the first controller ticks.
+    for _ in 0..100 {
+        run.step().expect("step");
+    }
+    let info = allocation_counter::measure(|| {
+        for _ in 0..steps {
+            run.step().expect("step");
+        }
+    });
+    assert!(run.log.rows() > 1000, "the controller ran and logged");
+    info.count_total
+}
+
+#[test]
+fn simulation_steps_do_not_allocate() {
+    // The counter sees allocations in this test binary.
+    let seen = allocation_counter::measure(|| {
+        std::hint::black_box(vec![1u8; 16]);
+    });
+    assert_eq!(seen.count_total, 1);
+    // 10,000 plant steps at 9 kHz: ~1,100 controller cycles, ~3,300 torque
+    // ticks; with setpoint steps, noise, delays, all fault kinds, contact
+    // and wrench profiles across the three scenarios.
+    for file in ["bench.toml", "faults.toml", "contact.toml", "wrench.toml"] {
+        let n = if file == "faults.toml" {
+            30_000
+        } else {
+            10_000
+        };
+        assert_eq!(steps_allocate(file, n), 0, "{file}");
+    }
+}
