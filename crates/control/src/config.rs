@@ -22,6 +22,7 @@
 //! damping = -3.5                       # D_N, N·m·s/rad (may be negative)
 //! q_n = [0, 0, 0, 0, 0, 0, 0]          # rad (default 0)
 //! switch_time = 0.0                    # s, blend when the projection is switched
+//! # amplitude = 1.0                    # rad: with damping < 0, cap the excitation
 //!
 //! [reduced_inertia]                    # M̄ = M + (I + K_T)⁻¹ B
 //! motor_inertia = [3.1, 3.2, 2.01, 1.92, 0.776, 0.391, 0.399]   # B, kg·m²
@@ -243,6 +244,9 @@ pub struct NullspaceConfig {
     pub q_n: Option<Vec<f64>>,
     /// Blend time when the projection is switched, s.
     pub switch_time: Option<f64>,
+    /// Excitation limiter: with a negative `damping`, the amplitude (rad)
+    /// of `‖V (q − q_N)‖` at which the injected energy is capped.
+    pub amplitude: Option<f64>,
 }
 
 /// `[reduced_inertia]`.
@@ -277,7 +281,9 @@ pub struct LimitsConfig {
 #[derive(Clone, Debug, PartialEq, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SmoothingConfig {
-    /// Time constant of the setpoint filter, s.
+    /// Time constant of each of the three poles of the setpoint filter, s
+    /// (the smoothed setpoint's own twist and acceleration are then fed
+    /// forward; those of the input are ignored).
     pub setpoint: Option<f64>,
     /// Time constant of stiffness, ξ and null-space gain changes, s.
     pub stiffness: Option<f64>,
@@ -386,6 +392,8 @@ pub struct Settings<const N: usize> {
     pub q_n: SVector<f64, N>,
     /// Projection blend time, s.
     pub switch_time: f64,
+    /// Excitation limit amplitude, rad (with negative `d_n`).
+    pub nullspace_amplitude: Option<f64>,
     /// `B`.
     pub motor_inertia: SVector<f64, N>,
     /// `K_T`.
@@ -622,6 +630,16 @@ impl ControllerConfig {
             d_n,
             q_n,
             switch_time: positive_time(self.nullspace.switch_time, "nullspace.switch_time", 0.0)?,
+            nullspace_amplitude: match self.nullspace.amplitude {
+                None => None,
+                Some(a) if a.is_finite() && a > 0.0 => Some(a),
+                Some(a) => {
+                    return Err(ConfigError::Invalid {
+                        key: "nullspace.amplitude",
+                        reason: format!("{a} must be a positive angle"),
+                    })
+                }
+            },
             motor_inertia,
             torque_gain,
             lambda_d_inv,

@@ -135,7 +135,11 @@ pub fn double_diagonalization(
     if lo.is_nan() || lo <= 0.0 {
         return Err(DesignError::InertiaNotPositiveDefinite { min_eigenvalue: lo });
     }
-    let kw = k1 * w.vectors;
+    let kw = if is_diagonal(k1) {
+        Matrix6::from_fn(|i, j| k1[(i, i)] * w.vectors[(i, j)])
+    } else {
+        k1 * w.vectors
+    };
     let mut scaled = kw;
     for k in 0..6 {
         let s = 2.0 * xi_mode[k] / w.values[k].sqrt();
@@ -143,6 +147,34 @@ pub fn double_diagonalization(
     }
     let d = scaled * kw.transpose();
     Ok((d + d.transpose()) * 0.5)
+}
+
+/// `d` itself if it is positive semidefinite, else its projection onto the
+/// positive semidefinite matrices (negative eigenvalues set to zero), with
+/// `projected` set. The factorization design (27) is not positive
+/// semidefinite for every `Λ`, `K_d`, `ξ` (it is a heuristic); a damping
+/// matrix with a negative eigenvalue would make (21) active, not passive.
+/// The test is a Cholesky factorisation of `d + 1e-12·max|d|·I`; the
+/// eigen-decomposition runs only when it fails.
+pub fn psd_part(d: &Matrix6<f64>, projected: &mut bool) -> Matrix6<f64> {
+    let scale = d.abs().max().max(f64::MIN_POSITIVE);
+    let shifted = d + Matrix6::identity() * (1e-12 * scale);
+    if crate::linalg::Cholesky::new(&shifted).is_some() {
+        *projected = false;
+        return *d;
+    }
+    *projected = true;
+    let e = nalgebra::SymmetricEigen::new((d + d.transpose()) * 0.5);
+    let v = e.eigenvectors;
+    let l = e.eigenvalues.map(|x| x.max(0.0));
+    let p = v * Matrix6::from_diagonal(&l) * v.transpose();
+    (p + p.transpose()) * 0.5
+}
+
+/// Whether `m` is diagonal.
+#[inline]
+pub fn is_diagonal(m: &Matrix6<f64>) -> bool {
+    (0..6).all(|i| (0..6).all(|j| i == j || m[(i, j)] == 0.0))
 }
 
 /// Greedy assignment of axis damping ratios to modes by energy share; see the
@@ -188,16 +220,20 @@ pub struct DampingState {
     pub masses: Option<Vector6<f64>>,
     /// The last damping matrix designed.
     pub d: Matrix6<f64>,
+    /// True if the last factorization design had to be projected onto the
+    /// positive semidefinite matrices (see [`psd_part`]).
+    pub projected: bool,
 }
 
 impl Default for DampingState {
     fn default() -> Self {
         Self {
-            modes: WarmEigen::default(),
+            modes: WarmEigen::with_tolerance(crate::impedance::RT_EIGEN_TOL),
             mode_axis: [0, 1, 2, 3, 4, 5],
             assigned: false,
             masses: None,
             d: Matrix6::zeros(),
+            projected: false,
         }
     }
 }
@@ -252,11 +288,18 @@ impl DampingState {
                 }));
             }
             DampingDesign::Factorization => {
-                self.d = factorization(input.lambda_sqrt, input.k_sqrt, input.xi);
+                let d = factorization(input.lambda_sqrt, input.k_sqrt, input.xi);
+                self.d = psd_part(&d, &mut self.projected);
             }
             DampingDesign::DoubleDiagonalization => {
-                let s = input.k_sqrt * input.lambda_inv * input.k_sqrt;
-                if !self.modes.update(&((s + s.transpose()) * 0.5)) {
+                let k1 = input.k_sqrt;
+                let s = if is_diagonal(k1) {
+                    Matrix6::from_fn(|i, j| k1[(i, i)] * input.lambda_inv[(i, j)] * k1[(j, j)])
+                } else {
+                    let s = k1 * input.lambda_inv * k1;
+                    (s + s.transpose()) * 0.5
+                };
+                if !self.modes.update(&s) {
                     return Err(DesignError::InertiaNotPositiveDefinite {
                         min_eigenvalue: f64::NAN,
                     });

@@ -31,10 +31,17 @@ use impedance_rbd::{all_terms_with_coriolis, gravity, Data, Model, Placement};
 
 use crate::config::{CartesianLaw, ConfigError, ControllerConfig, Projection, Settings};
 use crate::damping::{DampingDesign, DampingState, DesignInput};
-use crate::linalg::{Cholesky, WarmEigen, WarmSvd};
+use crate::linalg::{Cholesky, SmallestEigen, WarmEigen, WarmSvd};
 
 /// Rank threshold of `J` for N1 (relative to `σ_max`).
 const RANK_TOL: f64 = 1e-10;
+
+/// Relative off-diagonal tolerance of the warm-started eigensolvers in the
+/// cycle: the decompositions diagonalise the current matrix to this
+/// accuracy (about one Jacobi sweep per cycle at 1 kHz), so the damping is
+/// the exact design for an inertia within 1e-6 of `Λ`, far below anything
+/// the closed loop feels. A cold start converges to round-off.
+pub const RT_EIGEN_TOL: f64 = 1e-6;
 
 /// What the controller reads every cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,6 +100,17 @@ pub struct Diagnostics {
     pub orientation_error: f64,
     /// `‖V (q − q_N)‖₂ = √((q − q_N)ᵀ N1 (q − q_N))`, rad.
     pub nullspace_error: f64,
+    /// Signed null-space coordinate `zᵀ (q − q_N)`, `z` the unit null-space
+    /// direction tracked continuously (for a 7-joint arm the whole null
+    /// space; for more joints the direction the motion started in), rad.
+    pub nullspace_coordinate: f64,
+    /// Null-space energy `½ (N1 q̇)ᵀ M̄ (N1 q̇) + ½ k̄_N ‖V (q − q_N)‖²`, J.
+    pub nullspace_energy: f64,
+    /// Factor on `D_N` from the excitation limiter (1 when inactive).
+    pub nullspace_damping_scale: f64,
+    /// True if this cycle's factorization damping was projected onto the
+    /// positive semidefinite matrices.
+    pub damping_projected: bool,
     /// Joints whose `τ_d` hit the torque limit this cycle.
     pub saturated_joints: u32,
     /// Joints whose `τ_d` was rate-limited this cycle.
@@ -120,6 +138,10 @@ impl Default for Diagnostics {
             position_error: 0.0,
             orientation_error: 0.0,
             nullspace_error: 0.0,
+            nullspace_coordinate: 0.0,
+            nullspace_energy: 0.0,
+            nullspace_damping_scale: 1.0,
+            damping_projected: false,
             saturated_joints: 0,
             rate_limited_joints: 0,
             fallback: false,
@@ -213,8 +235,10 @@ pub struct ImpedanceController<const N: usize> {
     k_n: SVector<f64, N>,
     d_n: SVector<f64, N>,
     b_scaled: SVector<f64, N>,
-    // Setpoint filter.
+    // Setpoint filter: pose, twist and acceleration.
     x_f: Placement,
+    v_f: Vector6<f64>,
+    a_f: Vector6<f64>,
     setpoint_initialized: bool,
     // Projection blending.
     previous_projection: Projection,
@@ -222,6 +246,10 @@ pub struct ImpedanceController<const N: usize> {
     // Decompositions kept from cycle to cycle.
     lambda_eig: WarmEigen<6>,
     svd: WarmSvd<N>,
+    jjt_min: SmallestEigen<6>,
+    jjt_chol: Option<Cholesky<6>>,
+    use_svd: bool,
+    null_dir: SVector<f64, N>,
     damping: DampingState,
     // Last outputs.
     tau_prev: SVector<f64, N>,
@@ -275,11 +303,17 @@ impl<const N: usize> ImpedanceController<N> {
             d_n: settings.d_n,
             b_scaled,
             x_f: Placement::identity(),
+            v_f: Vector6::zeros(),
+            a_f: Vector6::zeros(),
             setpoint_initialized: false,
             previous_projection: settings.projection,
             blend: 1.0,
-            lambda_eig: WarmEigen::default(),
+            lambda_eig: WarmEigen::with_tolerance(RT_EIGEN_TOL),
             svd: WarmSvd::default(),
+            jjt_min: SmallestEigen::default(),
+            jjt_chol: None,
+            use_svd: true,
+            null_dir: SVector::zeros(),
             damping,
             tau_prev: SVector::zeros(),
             tau_prev_valid: false,
@@ -312,6 +346,8 @@ impl<const N: usize> ImpedanceController<N> {
     pub fn reset(&mut self) {
         self.lambda_eig.reset();
         self.svd = WarmSvd::default();
+        self.jjt_min = SmallestEigen::default();
+        self.null_dir = SVector::zeros();
         self.damping.reset(self.settings.masses.is_some());
         self.setpoint_initialized = false;
         self.tau_prev_valid = false;
@@ -447,18 +483,46 @@ impl<const N: usize> ImpedanceController<N> {
         &self.k
     }
 
-    /// Falls back to gravity compensation of the last finite `q`.
+    /// Falls back to gravity compensation of the last finite `q`, within the
+    /// torque and torque-rate limits.
     fn fallback(&mut self, out: &mut Output<N>) {
         let g = *gravity(&self.model, &mut self.data, &self.q_last_finite);
-        out.tau_d = if g.iter().all(|x| x.is_finite()) {
+        let mut tau = if g.iter().all(|x| x.is_finite()) {
             g
         } else {
             SVector::zeros()
         };
+        let (saturated, rate_limited) = self.limit(&mut tau);
+        out.tau_d = tau;
         self.diag.fallback = true;
-        self.tau_prev = out.tau_d;
+        self.diag.saturated_joints = saturated;
+        self.diag.rate_limited_joints = rate_limited;
+        self.tau_prev = tau;
         self.tau_prev_valid = true;
         out.diagnostics = self.diag;
+    }
+
+    /// Applies the torque-rate limit (against the previous output) and the
+    /// torque limit in place; returns the numbers of joints limited.
+    fn limit(&self, tau: &mut SVector<f64, N>) -> (u32, u32) {
+        let mut saturated = 0;
+        let mut rate_limited = 0;
+        for i in 0..N {
+            if self.tau_prev_valid {
+                let max_step = self.settings.torque_rate_limit[i] * self.settings.period;
+                let dtau = tau[i] - self.tau_prev[i];
+                if dtau.abs() > max_step {
+                    tau[i] = self.tau_prev[i] + max_step.copysign(dtau);
+                    rate_limited += 1;
+                }
+            }
+            let lim = self.settings.torque_limit[i];
+            if tau[i].abs() > lim {
+                tau[i] = lim.copysign(tau[i]);
+                saturated += 1;
+            }
+        }
+        (saturated, rate_limited)
     }
 
     /// One control cycle: joint state and setpoint in, desired joint torque
@@ -515,21 +579,34 @@ impl<const N: usize> ImpedanceController<N> {
         }
         if !self.setpoint_initialized {
             self.x_f = input.x_d;
+            self.v_f = Vector6::zeros();
+            self.a_f = Vector6::zeros();
             self.setpoint_initialized = true;
         }
-        let tau = s.setpoint_time;
-        let alpha = dt / (tau + dt);
+        // Third-order critically damped filter (three poles at −1/τ): the
+        // smoothed pose, twist and acceleration are all continuous, so a
+        // setpoint step reaches the torque without a jump.
+        let w = 1.0 / s.setpoint_time;
         let dp = input.x_d.trans - self.x_f.trans;
         let rel = Rotation3::from_matrix_unchecked(self.x_f.rot.transpose() * input.x_d.rot);
-        let w_local = rel.scaled_axis();
-        self.x_f.trans += dp * alpha;
-        self.x_f.rot *= Rotation3::from_scaled_axis(w_local * alpha).into_inner();
-        // Rates of the first-order filter: ẋ_f = (x_t − x_f)/τ, ẍ_f = −ẋ_f/τ.
-        let v = (input.x_d.trans - self.x_f.trans) / tau;
-        let rel = Rotation3::from_matrix_unchecked(self.x_f.rot.transpose() * input.x_d.rot);
-        let w = self.x_f.rot * rel.scaled_axis() / tau;
-        let v_d = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
-        (self.x_f, v_d, -v_d / tau)
+        let dr = self.x_f.rot * rel.scaled_axis();
+        let e = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
+        let jerk = e * (w * w * w) - self.a_f * (3.0 * w * w) - self.v_f * (3.0 * w);
+        self.a_f += jerk * dt;
+        self.v_f += self.a_f * dt;
+        self.x_f.trans += Vector3::new(self.v_f[0], self.v_f[1], self.v_f[2]) * dt;
+        let wv = Vector3::new(self.v_f[3], self.v_f[4], self.v_f[5]) * dt;
+        self.x_f.rot = Rotation3::from_scaled_axis(wv).into_inner() * self.x_f.rot;
+        (self.x_f, self.v_f, self.a_f)
+    }
+
+    /// `N1 x = x − J⁺J x`: from `(J Jᵀ)⁻¹` away from singularities, from the
+    /// SVD of `J` (with its rank decision) near them.
+    fn n1_times(&self, x: &SVector<f64, N>, j: &SMatrix<f64, 6, N>) -> SVector<f64, N> {
+        match (&self.jjt_chol, self.use_svd) {
+            (Some(ch), false) => x - j.transpose() * ch.solve_vec(&(j * x)),
+            _ => self.svd.project_n1(x, RANK_TOL),
+        }
     }
 
     /// The projected null-space torque for `projection`.
@@ -541,8 +618,8 @@ impl<const N: usize> ImpedanceController<N> {
     ) -> SVector<f64, N> {
         match projection {
             Projection::None => SVector::zeros(),
-            Projection::N1 => self.svd.project_n1(tau_n, RANK_TOL),
-            Projection::N2 => self.terms.m_bar * self.svd.project_n1(tau_n, RANK_TOL),
+            Projection::N1 => self.n1_times(tau_n, j),
+            Projection::N2 => self.terms.m_bar * self.n1_times(tau_n, j),
             Projection::N3 => {
                 let ytau = self.terms.y.transpose() * tau_n;
                 tau_n - j.transpose() * (self.terms.lambda * ytau)
@@ -566,11 +643,22 @@ impl<const N: usize> ImpedanceController<N> {
         chol.solve_in_place(&mut y);
         let li = j * y;
         let lambda_inv_raw = (li + li.transpose()) * 0.5;
-        // Singular values of J: N1, N2, the singularity measure, diagnostics.
-        if !self.svd.update(&j) {
+        // σ_min(J) from J Jᵀ (warm inverse iteration): the singularity
+        // measure. The SVD of J is computed only near singularities, where
+        // N1 needs its rank decision.
+        let jjt = j * j.transpose();
+        self.jjt_chol = Cholesky::new(&jjt);
+        let sigma_min = match &self.jjt_chol {
+            Some(ch) => {
+                self.jjt_min.update(&jjt, ch);
+                self.jjt_min.value.max(0.0).sqrt()
+            }
+            None => 0.0,
+        };
+        self.use_svd = sigma_min < 2.0 * self.settings.singularity_sigma || self.jjt_chol.is_none();
+        if self.use_svd && !self.svd.update(&j) {
             return false;
         }
-        let sigma_min = self.svd.sigma_min();
         let s0 = self.settings.singularity_sigma;
         let regularized = sigma_min < s0;
         let lambda_inv = if regularized {
@@ -662,9 +750,27 @@ impl<const N: usize> ImpedanceController<N> {
             }
             CartesianLaw::Basic => -spring - d * v_err,
         };
-        // Null space.
-        let tau_n =
-            -(self.k_n.component_mul(&(q - self.settings.q_n))) - self.d_n.component_mul(qd);
+        // Null space: energy and the excitation limiter.
+        let delta = q - self.settings.q_n;
+        let n1_delta = self.n1_times(&delta, &j);
+        let n1_qd = self.n1_times(qd, &j);
+        let k_mean = self.k_n.sum() / N as f64;
+        let null_energy = 0.5 * n1_qd.dot(&(m_bar * n1_qd)) + 0.5 * k_mean * delta.dot(&n1_delta);
+        let d_scale = match self.settings.nullspace_amplitude {
+            Some(a) if k_mean > 0.0 => {
+                // Negative damping injects energy; past the target it turns
+                // into positive damping, smoothly (tanh over 10 % of it).
+                let target = 0.5 * k_mean * a * a;
+                ((target - null_energy) / (0.1 * target)).tanh()
+            }
+            _ => 1.0,
+        };
+        let d_n = if d_scale < 1.0 {
+            self.d_n.map(|d| if d < 0.0 { d * d_scale } else { d })
+        } else {
+            self.d_n
+        };
+        let tau_n = -(self.k_n.component_mul(&delta)) - d_n.component_mul(qd);
         let projection = self.settings.projection;
         let tau_null = if self.blend < 1.0 {
             self.blend = (self.blend + self.settings.period / self.settings.switch_time).min(1.0);
@@ -676,29 +782,32 @@ impl<const N: usize> ImpedanceController<N> {
         };
         let mut tau = j.transpose() * (f + input.f_cmd) + self.data.nle + tau_null;
         // Limits.
-        let mut saturated = 0;
-        let mut rate_limited = 0;
-        for i in 0..N {
-            if self.tau_prev_valid {
-                let max_step = self.settings.torque_rate_limit[i] * self.settings.period;
-                let dtau = tau[i] - self.tau_prev[i];
-                if dtau.abs() > max_step {
-                    tau[i] = self.tau_prev[i] + max_step.copysign(dtau);
-                    rate_limited += 1;
-                }
-            }
-            let lim = self.settings.torque_limit[i];
-            if tau[i].abs() > lim {
-                tau[i] = lim.copysign(tau[i]);
-                saturated += 1;
-            }
-        }
+        let (saturated, rate_limited) = self.limit(&mut tau);
         out.tau_d = tau;
         self.tau_prev = tau;
         self.tau_prev_valid = true;
-        // Diagnostics.
-        let delta = q - self.settings.q_n;
-        let n1_delta = self.svd.project_n1(&delta, RANK_TOL);
+        // Diagnostics. The null-space direction follows N1 continuously.
+        let mut z = self.n1_times(&self.null_dir, &j);
+        if z.norm() < 1e-6 {
+            // First cycle (or the direction left the null space): start from
+            // the largest column of N1.
+            let mut best = (0.0, 0);
+            for k in 0..N {
+                let mut ek = SVector::<f64, N>::zeros();
+                ek[k] = 1.0;
+                let n = self.n1_times(&ek, &j).norm();
+                if n > best.0 {
+                    best = (n, k);
+                }
+            }
+            let mut ek = SVector::<f64, N>::zeros();
+            ek[best.1] = 1.0;
+            z = self.n1_times(&ek, &j);
+        }
+        let zn = z.norm();
+        if zn > 0.0 {
+            self.null_dir = z / zn;
+        }
         self.terms.d = d;
         self.terms.e = e;
         self.terms.v_err = v_err;
@@ -707,13 +816,18 @@ impl<const N: usize> ImpedanceController<N> {
         self.diag.law = self.settings.law;
         self.diag.projection = projection;
         self.diag.design = design;
-        self.diag.sigma_min_j = self.svd.sigma_min();
+        self.diag.sigma_min_j = sigma_min;
         self.diag.cond_lambda = cond_lambda;
         self.diag.lambda_regularized = regularized;
         self.diag.storage = 0.5 * v_err.dot(&(lambda * v_err)) + 0.5 * e.dot(&(self.k * e));
         self.diag.position_error = Vector3::new(e[0], e[1], e[2]).norm();
         self.diag.orientation_error = pe.angle;
         self.diag.nullspace_error = delta.dot(&n1_delta).max(0.0).sqrt();
+        self.diag.nullspace_coordinate = self.null_dir.dot(&delta);
+        self.diag.nullspace_energy = null_energy;
+        self.diag.nullspace_damping_scale = d_scale;
+        self.diag.damping_projected =
+            design == DampingDesign::Factorization && self.damping.projected;
         self.diag.saturated_joints = saturated;
         self.diag.rate_limited_joints = rate_limited;
         out.diagnostics = self.diag;
@@ -747,6 +861,11 @@ impl<const N: usize> ImpedanceController<N> {
     /// The stiffness square root in use.
     pub fn stiffness_sqrt(&self) -> &Matrix6<f64> {
         &self.k_sqrt
+    }
+
+    /// Jacobi sweeps of the last double-diagonalization update.
+    pub fn modes_sweeps(&self) -> usize {
+        self.damping.modes.sweeps
     }
 
     /// Mode directions (columns of `W`) and the axis each mode's ξ comes

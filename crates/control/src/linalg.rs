@@ -10,6 +10,8 @@ use nalgebra::{SMatrix, SVector};
 pub struct Cholesky<const N: usize> {
     /// The factor; the strict upper triangle is zero.
     pub l: SMatrix<f64, N, N>,
+    /// `1 / L_ii`.
+    pub inv_diag: SVector<f64, N>,
 }
 
 impl<const N: usize> Cholesky<N> {
@@ -17,6 +19,7 @@ impl<const N: usize> Cholesky<N> {
     #[inline]
     pub fn new(a: &SMatrix<f64, N, N>) -> Option<Self> {
         let mut l = SMatrix::<f64, N, N>::zeros();
+        let mut inv_diag = SVector::<f64, N>::zeros();
         for j in 0..N {
             let mut d = a[(j, j)];
             for k in 0..j {
@@ -28,6 +31,7 @@ impl<const N: usize> Cholesky<N> {
             let djj = d.sqrt();
             l[(j, j)] = djj;
             let inv = 1.0 / djj;
+            inv_diag[j] = inv;
             for i in (j + 1)..N {
                 let mut s = a[(i, j)];
                 for k in 0..j {
@@ -36,7 +40,7 @@ impl<const N: usize> Cholesky<N> {
                 l[(i, j)] = s * inv;
             }
         }
-        Some(Self { l })
+        Some(Self { l, inv_diag })
     }
 
     /// Solves `A x = b` in place for every column of `b`.
@@ -49,7 +53,7 @@ impl<const N: usize> Cholesky<N> {
                 for k in 0..i {
                     s -= self.l[(i, k)] * b[(k, c)];
                 }
-                b[(i, c)] = s / self.l[(i, i)];
+                b[(i, c)] = s * self.inv_diag[i];
             }
             // Lᵀ x = y
             for i in (0..N).rev() {
@@ -57,7 +61,7 @@ impl<const N: usize> Cholesky<N> {
                 for k in (i + 1)..N {
                     s -= self.l[(k, i)] * b[(k, c)];
                 }
-                b[(i, c)] = s / self.l[(i, i)];
+                b[(i, c)] = s * self.inv_diag[i];
             }
         }
     }
@@ -70,11 +74,77 @@ impl<const N: usize> Cholesky<N> {
         x
     }
 
-    /// `A⁻¹`, symmetrised.
+    /// `A⁻¹ = L⁻ᵀ L⁻¹`, exactly symmetric.
     pub fn inverse(&self) -> SMatrix<f64, N, N> {
-        let mut x = SMatrix::<f64, N, N>::identity();
-        self.solve_in_place(&mut x);
-        (x + x.transpose()) * 0.5
+        // Z = L⁻¹ (lower triangular), column by column.
+        let mut z = SMatrix::<f64, N, N>::zeros();
+        for c in 0..N {
+            z[(c, c)] = self.inv_diag[c];
+            for i in (c + 1)..N {
+                let mut s = 0.0;
+                for k in c..i {
+                    s -= self.l[(i, k)] * z[(k, c)];
+                }
+                z[(i, c)] = s * self.inv_diag[i];
+            }
+        }
+        // A⁻¹ = Zᵀ Z, upper triangle then mirrored.
+        let mut out = SMatrix::<f64, N, N>::zeros();
+        for i in 0..N {
+            for j in i..N {
+                let mut s = 0.0;
+                for k in j..N {
+                    s += z[(k, i)] * z[(k, j)];
+                }
+                out[(i, j)] = s;
+                out[(j, i)] = s;
+            }
+        }
+        out
+    }
+}
+
+/// The smallest eigenvalue of a symmetric positive definite matrix and its
+/// eigenvector, by inverse iteration warm-started from the previous vector:
+/// two iterations per update track a slowly changing matrix (30 on the first
+/// update). The Rayleigh quotient is never below the true smallest
+/// eigenvalue, and converges fastest exactly where it matters, when that
+/// eigenvalue is small compared with the next one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmallestEigen<const N: usize> {
+    /// Unit eigenvector estimate.
+    pub vector: SVector<f64, N>,
+    /// Eigenvalue estimate (Rayleigh quotient).
+    pub value: f64,
+    warm: bool,
+}
+
+impl<const N: usize> Default for SmallestEigen<N> {
+    fn default() -> Self {
+        Self {
+            vector: SVector::<f64, N>::from_fn(|i, _| 1.0 / ((i + 1) as f64)).normalize(),
+            value: 0.0,
+            warm: false,
+        }
+    }
+}
+
+impl<const N: usize> SmallestEigen<N> {
+    /// Updates the estimate for `a`, given its Cholesky factor.
+    pub fn update(&mut self, a: &SMatrix<f64, N, N>, chol: &Cholesky<N>) {
+        let iterations = if self.warm { 2 } else { 30 };
+        let mut v = self.vector;
+        for _ in 0..iterations {
+            let w = chol.solve_vec(&v);
+            let n = w.norm();
+            if !(n.is_finite() && n > 0.0) {
+                break;
+            }
+            v = w / n;
+        }
+        self.vector = v;
+        self.value = v.dot(&(a * v));
+        self.warm = true;
     }
 }
 
@@ -93,6 +163,9 @@ pub struct WarmEigen<const N: usize> {
     pub values: SVector<f64, N>,
     /// Sweeps used by the last update (for diagnostics and benchmarks).
     pub sweeps: usize,
+    /// Stop when every off-diagonal entry is below `tolerance · max|A|`.
+    pub tolerance: f64,
+    updates: u32,
 }
 
 impl<const N: usize> Default for WarmEigen<N> {
@@ -101,7 +174,30 @@ impl<const N: usize> Default for WarmEigen<N> {
             vectors: SMatrix::identity(),
             values: SVector::zeros(),
             sweeps: 0,
+            tolerance: 1e-15,
+            updates: 0,
         }
+    }
+}
+
+/// The Jacobi rotation `(t, c)` (`t = tan φ`, `c = cos φ`, `|φ| ≤ π/4`) that
+/// zeroes `a_pq` of a symmetric 2×2 block. When `a_pq` is small compared
+/// with `a_qq − a_pp` (the warm-started case) the series `t = r − r³ + 2r⁵`,
+/// `r = a_pq / (a_qq − a_pp)`, and `c = 1 − t²/2 + 3t⁴/8` are exact to
+/// round-off and avoid the square roots.
+#[inline]
+fn jacobi_rotation(app: f64, aqq: f64, apq: f64) -> (f64, f64) {
+    let gap = aqq - app;
+    if gap.abs() > 1e3 * apq.abs() {
+        let r = apq / gap;
+        let r2 = r * r;
+        let t = r * (1.0 - r2 * (1.0 - 2.0 * r2));
+        let t2 = t * t;
+        (t, 1.0 - t2 * (0.5 - 0.375 * t2))
+    } else {
+        let theta = gap / (2.0 * apq);
+        let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+        (t, 1.0 / (t * t + 1.0).sqrt())
     }
 }
 
@@ -112,7 +208,18 @@ pub const MAX_SWEEPS: usize = 20;
 impl<const N: usize> WarmEigen<N> {
     /// Forgets the previous basis (the next update starts cold).
     pub fn reset(&mut self) {
-        *self = Self::default();
+        *self = Self {
+            tolerance: self.tolerance,
+            ..Self::default()
+        };
+    }
+
+    /// A solver that stops at `tolerance` (relative off-diagonal size).
+    pub fn with_tolerance(tolerance: f64) -> Self {
+        Self {
+            tolerance,
+            ..Self::default()
+        }
     }
 
     /// Decomposes the symmetric `a`, warm-started from the previous basis.
@@ -122,20 +229,50 @@ impl<const N: usize> WarmEigen<N> {
         if a.iter().any(|x| !x.is_finite()) {
             return false;
         }
-        let v0 = self.vectors;
-        let mut d = v0.transpose() * a * v0;
-        let mut v = v0;
+        // Plain arrays: d = Vᵀ A V (symmetric, both triangles kept), v = V.
+        let mut v = [[0.0_f64; N]; N]; // v[col][row]
+        for (c, col) in v.iter_mut().enumerate() {
+            for (r, x) in col.iter_mut().enumerate() {
+                *x = self.vectors[(r, c)];
+            }
+        }
+        let mut av = [[0.0_f64; N]; N]; // (A V) by column
+        for c in 0..N {
+            for r in 0..N {
+                let mut s = 0.0;
+                for k in 0..N {
+                    s += a[(r, k)] * v[c][k];
+                }
+                av[c][r] = s;
+            }
+        }
+        let mut d = [[0.0_f64; N]; N];
+        for p in 0..N {
+            for q in p..N {
+                let mut s = 0.0;
+                for k in 0..N {
+                    s += v[p][k] * av[q][k];
+                }
+                d[p][q] = s;
+                d[q][p] = s;
+            }
+        }
         let scale = a
             .iter()
             .fold(0.0_f64, |m, x| m.max(x.abs()))
             .max(f64::MIN_POSITIVE);
-        let tol = 1e-15 * scale;
+        // A cold start always converges fully.
+        let tol = if self.updates == 0 {
+            1e-15
+        } else {
+            self.tolerance
+        } * scale;
         let mut sweeps = 0;
         for _ in 0..MAX_SWEEPS {
             let mut off = 0.0_f64;
-            for p in 0..N {
-                for q in (p + 1)..N {
-                    off = off.max(d[(p, q)].abs());
+            for (p, row) in d.iter().enumerate() {
+                for x in &row[(p + 1)..] {
+                    off = off.max(x.abs());
                 }
             }
             if off <= tol {
@@ -144,53 +281,65 @@ impl<const N: usize> WarmEigen<N> {
             sweeps += 1;
             for p in 0..N {
                 for q in (p + 1)..N {
-                    let apq = d[(p, q)];
-                    if apq.abs() <= tol * 1e-3 {
+                    let apq = d[p][q];
+                    if apq.abs() <= tol {
                         continue;
                     }
-                    let app = d[(p, p)];
-                    let aqq = d[(q, q)];
-                    let theta = (aqq - app) / (2.0 * apq);
-                    let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                    let c = 1.0 / (t * t + 1.0).sqrt();
+                    let (t, c) = jacobi_rotation(d[p][p], d[q][q], apq);
                     let s = t * c;
-                    // D ← Jᵀ D J with the rotation J in the (p, q) plane.
+                    // D ← Jᵀ D J in the (p, q) plane, on the symmetric storage.
+                    #[allow(clippy::needless_range_loop)] // rows and columns of d at once
                     for k in 0..N {
-                        let dkp = d[(k, p)];
-                        let dkq = d[(k, q)];
-                        d[(k, p)] = c * dkp - s * dkq;
-                        d[(k, q)] = s * dkp + c * dkq;
+                        if k == p || k == q {
+                            continue;
+                        }
+                        let dkp = d[k][p];
+                        let dkq = d[k][q];
+                        let np = c * dkp - s * dkq;
+                        let nq = s * dkp + c * dkq;
+                        d[k][p] = np;
+                        d[p][k] = np;
+                        d[k][q] = nq;
+                        d[q][k] = nq;
                     }
-                    for k in 0..N {
-                        let dpk = d[(p, k)];
-                        let dqk = d[(q, k)];
-                        d[(p, k)] = c * dpk - s * dqk;
-                        d[(q, k)] = s * dpk + c * dqk;
-                    }
-                    d[(p, q)] = 0.0;
-                    d[(q, p)] = 0.0;
-                    for k in 0..N {
-                        let vkp = v[(k, p)];
-                        let vkq = v[(k, q)];
-                        v[(k, p)] = c * vkp - s * vkq;
-                        v[(k, q)] = s * vkp + c * vkq;
+                    d[p][p] -= t * apq;
+                    d[q][q] += t * apq;
+                    d[p][q] = 0.0;
+                    d[q][p] = 0.0;
+                    // p < q, so column p is in the first half.
+                    let (lo, hi) = v.split_at_mut(q);
+                    let (vp, vq) = (&mut lo[p], &mut hi[0]);
+                    for (x, y) in vp.iter_mut().zip(vq.iter_mut()) {
+                        let (xp, xq) = (*x, *y);
+                        *x = c * xp - s * xq;
+                        *y = s * xp + c * xq;
                     }
                 }
             }
         }
-        // Re-orthonormalise against drift (modified Gram-Schmidt).
-        for j in 0..N {
-            for k in 0..j {
-                let r = v.column(k).dot(&v.column(j));
-                let ck = v.column(k).into_owned();
-                let mut cj = v.column_mut(j);
-                cj -= ck * r;
+        // Re-orthonormalise against drift now and then (modified Gram-Schmidt).
+        if self.updates.is_multiple_of(128) {
+            for j in 0..N {
+                for k in 0..j {
+                    let r: f64 = (0..N).map(|i| v[k][i] * v[j][i]).sum();
+                    let vk = v[k];
+                    for (x, y) in v[j].iter_mut().zip(vk.iter()) {
+                        *x -= r * y;
+                    }
+                }
+                let n = v[j].iter().map(|x| x * x).sum::<f64>().sqrt();
+                for x in v[j].iter_mut() {
+                    *x /= n;
+                }
             }
-            let n = v.column(j).norm();
-            v.column_mut(j).unscale_mut(n);
         }
-        self.vectors = v;
-        self.values = d.diagonal();
+        self.updates = self.updates.wrapping_add(1);
+        for (c, col) in v.iter().enumerate() {
+            for (r, x) in col.iter().enumerate() {
+                self.vectors[(r, c)] = *x;
+            }
+            self.values[c] = d[c][c];
+        }
         self.sweeps = sweeps;
         true
     }

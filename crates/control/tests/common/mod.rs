@@ -115,3 +115,56 @@ pub fn rel<const R: usize, const C: usize>(
     let scale = b.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
     (a - b).abs().max() / scale
 }
+
+/// `M̄ = M + (I + K_T)⁻¹ B` with `K_T = 4` and the LWR motor inertias, i.e.
+/// `M + B/5`, computed from the rigid-body model alone.
+pub fn lwr_m_bar(model: &Model<7>, q: &SVector<f64, 7>) -> nalgebra::SMatrix<f64, 7, 7> {
+    let mut data = model.make_data();
+    let mut m = *impedance_rbd::crba(model, &mut data, q);
+    for (i, b) in LWR_B.iter().enumerate() {
+        m[(i, i)] += b / 5.0;
+    }
+    m
+}
+
+/// The Cartesian inertia `Λ = (J M̄⁻¹ Jᵀ)⁻¹` of the LWR arm (M̄ as in
+/// [`lwr_m_bar`]) and `σ_min(J)`, from nalgebra's dense factorisations.
+pub fn lwr_lambda(model: &Model<7>, q: &SVector<f64, 7>) -> (nalgebra::Matrix6<f64>, f64) {
+    let mut data = model.make_data();
+    let j = *impedance_rbd::ee_jacobian(model, &mut data, q);
+    let m_bar = lwr_m_bar(model, q);
+    let y = m_bar.cholesky().expect("M̄ is SPD").solve(&j.transpose());
+    let li = j * y;
+    let li = (li + li.transpose()) * 0.5;
+    let lambda = li.try_inverse().expect("Λ⁻¹ is invertible");
+    ((lambda + lambda.transpose()) * 0.5, sigma_min(&j))
+}
+
+/// Smallest singular value of a 6×7 Jacobian.
+pub fn sigma_min(j: &nalgebra::SMatrix<f64, 6, 7>) -> f64 {
+    j.singular_values().min()
+}
+
+/// The ee placement at `q`.
+pub fn ee_pose(model: &Model<7>, q: &SVector<f64, 7>) -> Placement {
+    let mut data = model.make_data();
+    impedance_rbd::ee_jacobian(model, &mut data, q);
+    data.o_m_ee
+}
+
+/// The ee Jacobian at `q`.
+pub fn ee_jac(model: &Model<7>, q: &SVector<f64, 7>) -> nalgebra::SMatrix<f64, 6, 7> {
+    let mut data = model.make_data();
+    *impedance_rbd::ee_jacobian(model, &mut data, q)
+}
+
+/// `g(q)` from the rigid-body model.
+pub fn gravity_torque(model: &Model<7>, q: &SVector<f64, 7>) -> SVector<f64, 7> {
+    let mut data = model.make_data();
+    *impedance_rbd::gravity(model, &mut data, q)
+}
+
+/// max |x_i|.
+pub fn max_abs<const R: usize>(v: &SVector<f64, R>) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}

@@ -1,0 +1,82 @@
+//! Runs the full impedance cycle (passive law, N3, double diagonalization)
+//! along a smooth trajectory of the Panda, for profiling:
+//! `cargo run --release -p impedance-control --example cycle_profile [SECONDS]`.
+
+use std::time::Instant;
+
+use impedance_control::{ControllerConfig, ImpedanceController, Input, Output};
+use impedance_rbd::forward_kinematics;
+use impedance_urdf::{load_model, LoadOptions};
+use nalgebra::{SVector, Vector3};
+
+fn main() {
+    let seconds: f64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3.0);
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let model = load_model::<7>(
+        root.join("robots/panda/panda.urdf"),
+        &LoadOptions::new("panda_hand_tcp"),
+    )
+    .expect("panda");
+    let cfg = ControllerConfig::from_toml_str(
+        r#"
+law = "passive"
+projection = "n3"
+[stiffness]
+translational = [4000, 4000, 4000]
+rotational = [300, 300, 300]
+[damping]
+design = "double_diagonalization"
+xi = [0.3, 1.0, 0.3, 0.7, 0.7, 0.7]
+[nullspace]
+stiffness = 10.0
+damping = 1.0
+[reduced_inertia]
+torque_gain = 4.0
+"#,
+        "profile",
+    )
+    .expect("config");
+    let mut ctrl = ImpedanceController::new(&model, &cfg).expect("controller");
+    let mut data = model.make_data();
+    let centre = SVector::<f64, 7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]);
+    let inputs: Vec<Input<7>> = (0..2000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let q = SVector::<f64, 7>::from_fn(|i, _| {
+                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
+                centre[i] + 0.3 * (w * t + i as f64).sin()
+            });
+            let qd = SVector::<f64, 7>::from_fn(|i, _| {
+                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
+                0.3 * w * (w * t + i as f64).cos()
+            });
+            forward_kinematics(&model, &mut data, &q);
+            let mut x_d = data.o_m_ee;
+            x_d.trans += Vector3::new(0.01, -0.02, 0.015);
+            Input::hold(q, qd, x_d)
+        })
+        .collect();
+    let mut out = Output::default();
+    let mut sweeps = [0usize; 8];
+    for input in &inputs {
+        ctrl.update(input, &mut out);
+        sweeps[ctrl.modes_sweeps().min(7)] += 1;
+    }
+    println!("sweeps histogram (0..7): {sweeps:?}");
+    let start = Instant::now();
+    let mut n = 0u64;
+    while start.elapsed().as_secs_f64() < seconds {
+        for input in &inputs {
+            ctrl.update(input, &mut out);
+        }
+        n += inputs.len() as u64;
+    }
+    let ns = start.elapsed().as_nanos() as f64 / n as f64;
+    println!(
+        "{n} cycles, {ns:.0} ns per cycle, last tau_d[0] = {:.3}",
+        out.tau_d[0]
+    );
+}
