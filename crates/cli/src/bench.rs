@@ -220,3 +220,190 @@ pub fn run_dynamics(args: &DynamicsArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// Arguments of `impedance bench control`.
+#[derive(Args, Debug)]
+pub struct ControlArgs {
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// Controller configuration (TOML); default: Table II stiffness, ξ = 0.7,
+    /// null-space stiffness 10 N·m/rad, K_T = 4, no motor inertia.
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Print `{"robot": ..., "ns": {"passive/N3/double_diagonalization": ...}, "full_cycle_ns": ...}`.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The controller configuration `bench control` uses without `--config`.
+pub const DEFAULT_CONTROL_TOML: &str = r#"
+law = "passive"
+projection = "n3"
+[stiffness]
+translational = [4000, 4000, 4000]
+rotational = [300, 300, 300]
+[damping]
+design = "double_diagonalization"
+xi = [0.3, 1.0, 0.3, 0.7, 0.7, 0.7]
+[nullspace]
+stiffness = 10.0
+damping = 1.0
+[reduced_inertia]
+torque_gain = 4.0
+"#;
+
+/// States of the smooth trajectory `bench control` runs along (1 kHz).
+pub const CONTROL_STATES: usize = 2000;
+
+/// Median ns per `update` for every law × projection × design, and the full
+/// cycle (passive + N3 + double diagonalization + the joint torque loop).
+pub fn time_control<const N: usize>(
+    model: &Model<N>,
+    config: &impedance_control::ControllerConfig,
+) -> Result<(Vec<(String, f64)>, f64)> {
+    use impedance_control::{
+        CartesianLaw, DampingDesign, ImpedanceController, Input, JointTorqueController, Output,
+        Projection,
+    };
+    let mut base = config.clone();
+    if base.inertia_shaping.is_none() {
+        base.inertia_shaping = Some(impedance_control::config::InertiaShapingConfig {
+            lambda_d: impedance_control::config::ScalarOrVector::Vector(vec![
+                5.0, 5.0, 5.0, 0.1, 0.1, 0.1,
+            ]),
+        });
+    }
+    // A smooth 1 kHz joint trajectory (as a control loop sees it), so the
+    // warm-started decompositions work as they do on a robot.
+    let states = random_states(model, 20_240_602);
+    let centre = states[0][0];
+    let traj: Vec<[SVector<f64, N>; 2]> = (0..CONTROL_STATES)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let q = SVector::<f64, N>::from_fn(|i, _| {
+                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
+                centre[i] + 0.3 * (w * t + i as f64).sin()
+            });
+            let qd = SVector::<f64, N>::from_fn(|i, _| {
+                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
+                0.3 * w * (w * t + i as f64).cos()
+            });
+            [q, qd]
+        })
+        .collect();
+    // Setpoints near each state's own ee pose, so the errors are realistic.
+    let mut data = model.make_data();
+    let inputs: Vec<Input<N>> = traj
+        .iter()
+        .map(|[q, qd]| {
+            forward_kinematics(model, &mut data, q);
+            let mut x_d = data.o_m_ee;
+            x_d.trans += nalgebra::Vector3::new(0.01, -0.02, 0.015);
+            Input::hold(*q, *qd, x_d)
+        })
+        .collect();
+    let mut results = Vec::new();
+    for law in [
+        CartesianLaw::Passive,
+        CartesianLaw::InertiaShaping,
+        CartesianLaw::Basic,
+    ] {
+        for projection in [Projection::N1, Projection::N2, Projection::N3] {
+            for design in [
+                DampingDesign::Constant,
+                DampingDesign::Factorization,
+                DampingDesign::DoubleDiagonalization,
+            ] {
+                let mut cfg = base.clone();
+                cfg.law = law;
+                cfg.projection = projection;
+                cfg.damping.design = design;
+                if design == DampingDesign::Factorization {
+                    cfg.damping.xi = impedance_control::config::ScalarOrVector::Vector(vec![
+                        0.3, 1.0, 0.3, 0.7, 0.7, 0.7,
+                    ]);
+                }
+                let mut ctrl = ImpedanceController::new(model, &cfg)?;
+                let mut out = Output::default();
+                let mut k = 0;
+                let ns = median_ns(|_| {
+                    k = (k + 1) % CONTROL_STATES;
+                    ctrl.update(&inputs[k], &mut out);
+                    black_box(&out);
+                });
+                results.push((
+                    format!("{}/{}/{}", law.name(), projection.name(), design.name()),
+                    ns,
+                ));
+            }
+        }
+    }
+    let mut cfg = base.clone();
+    cfg.law = CartesianLaw::Passive;
+    cfg.projection = Projection::N3;
+    cfg.damping.design = DampingDesign::DoubleDiagonalization;
+    let mut ctrl = ImpedanceController::new(model, &cfg)?;
+    let torque = JointTorqueController::new(SVector::repeat(4.0), SVector::repeat(0.04));
+    let mut out = Output::default();
+    let mut k = 0;
+    let tau_meas = states[1][2];
+    let tau_dot = states[2][2];
+    let full = median_ns(|_| {
+        k = (k + 1) % CONTROL_STATES;
+        ctrl.update(&inputs[k], &mut out);
+        let tau_m = torque.update(&out.tau_d, &tau_meas, &tau_dot);
+        black_box(&tau_m);
+    });
+    Ok((results, full))
+}
+
+/// Robot name, ns per combination, and the full-cycle ns.
+type ControlTimes = (String, Vec<(String, f64)>, f64);
+
+fn bench_control_n<const N: usize>(
+    chain: &LoadedChain,
+    config: &impedance_control::ControllerConfig,
+) -> Result<ControlTimes> {
+    let model: Model<N> = chain.into_model()?;
+    let (r, full) = time_control(&model, config)?;
+    Ok((model.name().to_string(), r, full))
+}
+
+/// Runs `impedance bench control`.
+pub fn run_control(args: &ControlArgs) -> Result<()> {
+    let chain = load(&args.robot)?;
+    let config = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", p.display()))?;
+            impedance_control::ControllerConfig::from_toml_str(&text, &p.display().to_string())?
+        }
+        None => {
+            impedance_control::ControllerConfig::from_toml_str(DEFAULT_CONTROL_TOML, "default")?
+        }
+    };
+    let (robot, times, full) = with_dof!(chain.dof(), bench_control_n(&chain, &config))?;
+    if args.json {
+        let ns: Map<String, Value> = times
+            .iter()
+            .map(|(k, v)| (k.clone(), json!((v * 10.0).round() / 10.0)))
+            .collect();
+        println!(
+            "{}",
+            json!({"robot": robot, "dof": chain.dof(), "ns": ns, "full_cycle_ns": (full * 10.0).round() / 10.0})
+        );
+    } else {
+        println!(
+            "{robot} ({} joints): median ns per controller cycle along a smooth 1 kHz trajectory",
+            chain.dof()
+        );
+        for (k, v) in &times {
+            println!("  {k:<44} {v:>9.1}");
+        }
+        println!(
+            "  {:<44} {full:>9.1}",
+            "full cycle (passive/N3/double_diag + torque loop)"
+        );
+    }
+    Ok(())
+}

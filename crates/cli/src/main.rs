@@ -6,6 +6,7 @@
 mod bench;
 mod inspect;
 mod robot;
+mod simulate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,6 +26,11 @@ enum Command {
     /// Evaluate every dynamics quantity of a URDF chain at given joint states
     /// and print them as JSON (the format of the reference fixtures).
     Inspect(inspect::InspectArgs),
+    /// Re-create the paper's experiments (Figs. 3-7) in simulation: CSVs,
+    /// figures, metrics.json and report.md.
+    Reproduce(simulate::ReproduceArgs),
+    /// Run one scenario file: a CSV log and summary.json.
+    Simulate(simulate::SimulateArgs),
     /// Time the algorithms.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -34,6 +40,10 @@ enum Command {
 enum BenchCommand {
     /// Median ns per call of each dynamics algorithm on random configurations.
     Dynamics(bench::DynamicsArgs),
+    /// Median ns per controller cycle for every law × projection × damping design.
+    Control(bench::ControlArgs),
+    /// ns per plant step, real-time factor and accuracy of a 10 s run.
+    Sim(simulate::BenchSimArgs),
 }
 
 /// Which robot: a URDF, its end-effector frame and the locked joints.
@@ -56,6 +66,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args),
         Command::Bench(BenchCommand::Dynamics(args)) => bench::run_dynamics(&args),
+        Command::Bench(BenchCommand::Control(args)) => bench::run_control(&args),
+        Command::Bench(BenchCommand::Sim(args)) => simulate::run_bench_sim(&args),
+        Command::Reproduce(args) => simulate::run_reproduce(&args),
+        Command::Simulate(args) => simulate::run_simulate(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,149 @@
+//! `impedance simulate`, `impedance reproduce` and `impedance bench sim`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use clap::Args;
+use impedance_experiments::controller::AnyFactory;
+use impedance_experiments::reproduce::{reproduce, Options};
+use impedance_sim::{bench_sim, robot_dof, run_scenario_file, Scenario};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+
+use crate::robot::with_dof;
+
+/// Arguments of `impedance simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Output directory for `<name>.csv` and `summary.json`.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+}
+
+/// Arguments of `impedance reproduce`.
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Experiments to run (default: all): nullspace,
+    /// damping-factorization-0.7, damping-factorization-0.3-1.0-0.3,
+    /// damping-double-diag-0.3-1.0-0.3.
+    names: Vec<String>,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Directory of the paper's scenario files.
+    #[arg(long, default_value = "scenarios/paper")]
+    scenarios: PathBuf,
+}
+
+/// Arguments of `impedance bench sim`.
+#[derive(Args, Debug)]
+pub struct BenchSimArgs {
+    /// Scenario to time (default: scenarios/sim/bench.toml, the LWR-like arm
+    /// with the full impedance controller for 10 s).
+    #[arg(long, default_value = "scenarios/sim/bench.toml")]
+    scenario: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn bar(total: u64, label: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template("{prefix:>32} [{bar:30}] {percent:>3}%") {
+        b.set_style(style.progress_chars("=> "));
+    }
+    b.set_prefix(label.to_string());
+    b
+}
+
+fn dof_of(scenario: &Path) -> Result<usize> {
+    let sc = Scenario::load(scenario)?;
+    Ok(robot_dof(&sc.robot_file)?)
+}
+
+fn simulate_n<const N: usize>(args: &SimulateArgs) -> Result<()> {
+    let pb = bar(1000, &args.scenario.display().to_string());
+    let summary = run_scenario_file::<N, AnyFactory>(&args.scenario, &args.out, &mut |p| {
+        pb.set_position((1000.0 * p.t / p.duration) as u64);
+    });
+    pb.finish_and_clear();
+    let summary = summary?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    if summary.status != "completed" {
+        bail!(
+            "{}: the run failed: {}",
+            args.scenario.display(),
+            summary.error.unwrap_or_default()
+        );
+    }
+    Ok(())
+}
+
+/// Runs `impedance simulate`.
+pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
+    let dof = dof_of(&args.scenario)?;
+    with_dof!(dof, simulate_n(args))
+}
+
+/// Runs `impedance reproduce`.
+pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
+    let multi = MultiProgress::new();
+    let bars = std::sync::Mutex::new(std::collections::HashMap::<String, ProgressBar>::new());
+    let progress = |name: &str, f: f64| {
+        if let Ok(mut b) = bars.lock() {
+            let pb = b
+                .entry(name.to_string())
+                .or_insert_with(|| multi.add(bar(100, name)));
+            pb.set_position((100.0 * f) as u64);
+        }
+    };
+    let opts = Options {
+        scenarios: args.scenarios.clone(),
+        out: args.out.clone(),
+        names: args.names.clone(),
+    };
+    let metrics = reproduce(&opts, &progress)?;
+    if let Ok(b) = bars.lock() {
+        for pb in b.values() {
+            pb.finish_and_clear();
+        }
+    }
+    println!(
+        "{} runs, experiments {:.1} s, total {:.1} s; wrote {}/report.md, {}/metrics.json and the figures",
+        metrics.runs.len(),
+        metrics.experiments_runtime_s,
+        metrics.runtime_s,
+        args.out.display(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn bench_sim_n<const N: usize>(args: &BenchSimArgs) -> Result<()> {
+    let b = bench_sim::<N, AnyFactory>(&args.scenario)?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "ns_per_step": b.ns_per_step,
+                "realtime_factor": b.realtime_factor,
+                "max_q_error_rad": b.max_q_error_rad,
+                "plant_hz": b.plant_hz,
+            })
+        );
+    } else {
+        println!("{}", serde_json::to_string_pretty(&b)?);
+    }
+    Ok(())
+}
+
+/// Runs `impedance bench sim`.
+pub fn run_bench_sim(args: &BenchSimArgs) -> Result<()> {
+    let dof = dof_of(&args.scenario)?;
+    with_dof!(dof, bench_sim_n(args))
+}

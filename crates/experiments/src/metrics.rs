@@ -1,0 +1,221 @@
+//! Metrics of logged responses: step responses (overshoot, damping ratio,
+//! settling time, steady-state error, cross-coupling) and null-space
+//! oscillation phases (Cartesian error, amplitude, period).
+
+use serde::Serialize;
+
+/// Damping ratio from the fractional overshoot of a second-order step
+/// response, `ξ = −ln(OS) / √(π² + ln²(OS))`; 1 for no overshoot.
+pub fn xi_from_overshoot(os: f64) -> f64 {
+    if os <= 0.0 {
+        return 1.0;
+    }
+    let l = os.ln();
+    -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
+}
+
+/// The fractional overshoot of a second-order system with damping ratio
+/// `xi < 1`: `exp(−π ξ / √(1 − ξ²))`; 0 for `ξ ≥ 1`.
+pub fn overshoot_from_xi(xi: f64) -> f64 {
+    if xi >= 1.0 {
+        0.0
+    } else {
+        (-std::f64::consts::PI * xi / (1.0 - xi * xi).sqrt()).exp()
+    }
+}
+
+/// Metrics of one step along one axis.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct StepMetrics {
+    /// `(peak − final) / (final − initial)`, %, ≥ 0.
+    pub overshoot_pct: f64,
+    /// Damping ratio estimated from the overshoot.
+    pub xi_estimated: f64,
+    /// Time after the step until the response stays within 2 % of the step
+    /// around its final value, s.
+    pub settling_time_s: f64,
+    /// `|final − commanded|`, mm.
+    pub steady_state_error_mm: f64,
+    /// Peak motion of the other two axes during the step window, mm.
+    pub max_cross_coupling_mm: f64,
+    /// Cross-coupling left at the end of the window (mean of its last
+    /// 0.3 s, largest of the two axes), mm: shows that it decays.
+    pub final_cross_coupling_mm: f64,
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        s / n as f64
+    }
+}
+
+/// Step metrics of `y` (along the stepped axis) and `others` (the other two
+/// axes), all positions in m, sampled at `t`; the setpoint steps by
+/// `step` m at `t_step` and holds until `t_end`.
+pub fn step_metrics(
+    t: &[f64],
+    y: &[f64],
+    others: [&[f64]; 2],
+    t_step: f64,
+    t_end: f64,
+    step: f64,
+) -> StepMetrics {
+    let idx = |tt: f64| t.partition_point(|x| *x < tt);
+    let (i0, i1) = (idx(t_step), idx(t_end).min(t.len()));
+    let before = mean((idx(t_step - 0.2)..i0).map(|k| y[k]));
+    let tail_start = idx(t_end - 0.3);
+    let final_value = mean((tail_start..i1).map(|k| y[k]));
+    let sign = step.signum();
+    let peak = (i0..i1)
+        .map(|k| sign * (y[k] - before))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let travel = sign * (final_value - before);
+    let overshoot = ((peak - travel) / travel).max(0.0);
+    let band = 0.02 * step.abs();
+    let mut settle = 0.0;
+    for k in (i0..i1).rev() {
+        if (y[k] - final_value).abs() > band {
+            settle = t[(k + 1).min(i1 - 1)] - t_step;
+            break;
+        }
+    }
+    let mut cross = 0.0_f64;
+    let mut cross_final = 0.0_f64;
+    for o in others {
+        let o0 = o[i0.saturating_sub(1)];
+        for &v in &o[i0..i1] {
+            cross = cross.max((v - o0).abs());
+        }
+        cross_final = cross_final.max(mean((tail_start..i1).map(|k| o[k] - o0)).abs());
+    }
+    StepMetrics {
+        overshoot_pct: 100.0 * overshoot,
+        xi_estimated: xi_from_overshoot(overshoot),
+        settling_time_s: settle,
+        steady_state_error_mm: 1000.0 * (travel - step.abs()).abs(),
+        max_cross_coupling_mm: 1000.0 * cross,
+        final_cross_coupling_mm: 1000.0 * cross_final,
+    }
+}
+
+/// Metrics of one phase of the null-space experiment.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PhaseMetrics {
+    /// `N1`, `N2` or `N3`.
+    pub projection: String,
+    /// Start and end of the window evaluated, s.
+    pub window_s: [f64; 2],
+    /// Largest `‖e_x‖_t` (translational error), mm.
+    pub max_cart_error_mm: f64,
+    /// RMS of `‖e_x‖_t`, mm.
+    pub rms_cart_error_mm: f64,
+    /// Largest `‖V (q − q_N)‖₂`, rad.
+    pub nullspace_amplitude_rad: f64,
+    /// Mean period of the null-space oscillation (upward zero crossings of
+    /// the signed null-space coordinate about its mean), s; `null` if fewer
+    /// than two crossings.
+    pub period_s: Option<f64>,
+}
+
+/// Phase metrics over `[t0, t1]` from the translational error norm (m), the
+/// projected joint error (rad) and the signed null-space coordinate (rad).
+pub fn phase_metrics(
+    projection: &str,
+    t: &[f64],
+    e_norm: &[f64],
+    null_err: &[f64],
+    null_coord: &[f64],
+    t0: f64,
+    t1: f64,
+) -> PhaseMetrics {
+    let idx = |tt: f64| t.partition_point(|x| *x < tt);
+    let (i0, i1) = (idx(t0), idx(t1).min(t.len()));
+    let e = &e_norm[i0..i1];
+    let max = e.iter().copied().fold(0.0, f64::max);
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+    let amp = null_err[i0..i1].iter().copied().fold(0.0, f64::max);
+    let c = &null_coord[i0..i1];
+    let m = mean(c.iter().copied());
+    let mut crossings = Vec::new();
+    for k in 1..c.len() {
+        let (a, b) = (c[k - 1] - m, c[k] - m);
+        if a < 0.0 && b >= 0.0 {
+            let f = a / (a - b);
+            crossings.push(t[i0 + k - 1] + f * (t[i0 + k] - t[i0 + k - 1]));
+        }
+    }
+    let period = if crossings.len() >= 2 {
+        Some((crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64)
+    } else {
+        None
+    };
+    PhaseMetrics {
+        projection: projection.to_string(),
+        window_s: [t0, t1],
+        max_cart_error_mm: 1000.0 * max,
+        rms_cart_error_mm: 1000.0 * rms,
+        nullspace_amplitude_rad: amp,
+        period_s: period,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A second-order step response with known ξ gives back ξ, its
+    /// overshoot, and its 2 % settling time.
+    #[test]
+    fn second_order_step_is_measured() {
+        for xi in [0.3_f64, 0.5, 0.7] {
+            let wn = 2.0 * std::f64::consts::PI * 2.0;
+            let wd = wn * (1.0 - xi * xi).sqrt();
+            let phi = (1.0 - xi * xi).sqrt().atan2(xi);
+            let t: Vec<f64> = (0..50000).map(|k| k as f64 * 1e-4).collect();
+            let y: Vec<f64> = t
+                .iter()
+                .map(|&tt| {
+                    if tt < 0.5 {
+                        0.0
+                    } else {
+                        let s = tt - 0.5;
+                        0.04 * (1.0
+                            - (-xi * wn * s).exp() / (1.0 - xi * xi).sqrt() * (wd * s + phi).sin())
+                    }
+                })
+                .collect();
+            let z = vec![0.0; t.len()];
+            let m = step_metrics(&t, &y, [&z, &z], 0.5, 4.99, 0.04);
+            assert!((m.xi_estimated - xi).abs() < 2e-3, "{xi}: {m:?}");
+            assert!(
+                (m.overshoot_pct - 100.0 * overshoot_from_xi(xi)).abs() < 0.2,
+                "{m:?}"
+            );
+            // Envelope bound for the 2 % time: 4/(ξ ωn) is the usual estimate.
+            assert!(
+                m.settling_time_s > 0.0 && m.settling_time_s < 4.5 / (xi * wn),
+                "{m:?}"
+            );
+            assert!(m.steady_state_error_mm < 0.01);
+        }
+        assert!((overshoot_from_xi(0.3) - 0.372).abs() < 1e-3);
+    }
+
+    #[test]
+    fn oscillation_period_and_amplitude() {
+        let t: Vec<f64> = (0..10000).map(|k| k as f64 * 1e-3).collect();
+        let c: Vec<f64> = t
+            .iter()
+            .map(|&x| 0.8 * (2.0 * std::f64::consts::PI * x / 1.3).sin())
+            .collect();
+        let a: Vec<f64> = c.iter().map(|x| x.abs()).collect();
+        let e: Vec<f64> = t.iter().map(|_| 0.002).collect();
+        let p = phase_metrics("N3", &t, &e, &a, &c, 1.0, 9.0);
+        assert!((p.period_s.expect("period") - 1.3).abs() < 1e-3, "{p:?}");
+        assert!((p.nullspace_amplitude_rad - 0.8).abs() < 1e-3);
+        assert!((p.rms_cart_error_mm - 2.0).abs() < 1e-9);
+    }
+}
