@@ -14,14 +14,14 @@
 //! Jacobian of the closed-loop vector field is taken by central differences
 //! and its eigenvalues by a real Schur decomposition. The Cartesian modes
 //! are matched to the undamped modes of `(Λ, K_d)` (generalised
-//! eigenvectors, `Λ` from the reduced inertia), each mode to the eigenvalue
-//! pair nearest its frequency: a complex pair gives `ξ = −Re λ / |λ|`, two
-//! real eigenvalues `λ₁, λ₂` give `ξ = −(λ₁ + λ₂) / (2 √(λ₁ λ₂))`.
+//! eigenvectors, `Λ` from the reduced inertia) through the eigenvectors
+//! (see [`match_modes`]): a complex pair gives `ξ = −Re λ / |λ|`, two real
+//! eigenvalues `λ₁, λ₂` give `ξ = −(λ₁ + λ₂) / (2 √(λ₁ λ₂))`.
 
 use impedance_control::{ControllerConfig, ImpedanceController, Input, Output};
 use impedance_rbd::{crba, ee_jacobian, gravity, nonlinear_effects, Model, Placement};
 use impedance_sim::RobotParams;
-use nalgebra::{Complex, DMatrix, Matrix6, SMatrix, SVector, SymmetricEigen, Vector6};
+use nalgebra::{Complex, DMatrix, DVector, Matrix6, SMatrix, SVector, SymmetricEigen, Vector6};
 use serde::Serialize;
 
 /// Which plant to linearise.
@@ -53,8 +53,12 @@ pub struct ModeRatio {
 const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 
 /// Undamped Cartesian modes: generalised eigen-decomposition of `K φ = ω² Λ φ`
-/// as `K₁ Λ⁻¹ K₁ = W Ω² Wᵀ`; returns `(ω_k, energy shares W_ik²)`.
-fn undamped_modes(lambda: &Matrix6<f64>, k: &Matrix6<f64>) -> Vec<(f64, Vector6<f64>)> {
+/// as `K₁ Λ⁻¹ K₁ = W Ω² Wᵀ`; returns `(ω_k, energy shares W_ik²)` and the
+/// map `Ω⁻¹ Wᵀ K₁` from a Cartesian displacement to modal coordinates.
+fn undamped_modes(
+    lambda: &Matrix6<f64>,
+    k: &Matrix6<f64>,
+) -> (Vec<(f64, Vector6<f64>)>, Matrix6<f64>) {
     let ek = SymmetricEigen::new(*k);
     let k1 = ek.eigenvectors
         * Matrix6::from_diagonal(&ek.eigenvalues.map(f64::sqrt))
@@ -62,72 +66,98 @@ fn undamped_modes(lambda: &Matrix6<f64>, k: &Matrix6<f64>) -> Vec<(f64, Vector6<
     let li = lambda.try_inverse().unwrap_or_else(Matrix6::zeros);
     let s = k1 * li * k1;
     let e = SymmetricEigen::new((s + s.transpose()) * 0.5);
-    (0..6)
+    let modes = (0..6)
         .map(|m| {
             let w = e.eigenvectors.column(m).into_owned();
             (e.eigenvalues[m].max(0.0).sqrt(), w.map(|x| x * x))
         })
-        .collect()
+        .collect();
+    let inv_omega = e.eigenvalues.map(|x| 1.0 / x.max(f64::MIN_POSITIVE).sqrt());
+    let modal = Matrix6::from_diagonal(&inv_omega) * e.eigenvectors.transpose() * k1;
+    (modes, modal)
 }
 
-/// Pairs closed-loop eigenvalues with modes of frequency `omegas`: returns
-/// per mode `(ξ, ω)`. Eigenvalues with `|λ| < floor` (null-space, rigid
-/// drift) are ignored.
-fn match_modes(eigs: &[Complex<f64>], omegas: &[f64], floor: f64) -> Vec<(f64, f64)> {
-    let mut complex: Vec<(f64, f64)> = Vec::new(); // (ξ, ω)
-    let mut real: Vec<f64> = Vec::new();
-    for l in eigs {
-        let mag = l.norm();
-        if mag < floor {
+/// Eigenvector of `a` for the eigenvalue `lambda` by inverse iteration
+/// with a complex LU factorisation of `a − μ I`, `μ` next to `lambda`.
+fn eigenvector(a: &DMatrix<f64>, lambda: Complex<f64>) -> Option<DVector<Complex<f64>>> {
+    let n = a.nrows();
+    let mu = lambda + Complex::new(1e-9 * (1.0 + lambda.norm()), 1e-9 * (1.0 + lambda.norm()));
+    let shifted = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+        Complex::new(a[(i, j)], 0.0) - if i == j { mu } else { Complex::new(0.0, 0.0) }
+    });
+    let lu = shifted.lu();
+    let mut x = DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.3));
+    for _ in 0..3 {
+        x = lu.solve(&x)?;
+        let norm = x.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        x /= Complex::new(norm, 0.0);
+    }
+    Some(x)
+}
+
+/// Assigns closed-loop eigenvalues to the Cartesian modes by their
+/// eigenvectors: the joint-position part `δq` of each eigenvector maps to a
+/// Cartesian displacement `J δq`, whose modal coordinates are
+/// `w = Σ^-½ Wᵀ K₁ J δq`. Each mode takes the two eigenvalues (a complex
+/// pair, or two real ones) with the largest `|w_k| / ‖x‖`; returns per mode
+/// `(ξ, ω)`: `ξ = −Re λ / |λ|` for a pair, `−(λ₁ + λ₂)/(2√(λ₁λ₂))` for two
+/// real eigenvalues.
+fn match_modes(
+    a: &DMatrix<f64>,
+    eigs: &[Complex<f64>],
+    j: &SMatrix<f64, 6, 7>,
+    modal: &Matrix6<f64>,
+) -> Vec<(f64, f64)> {
+    let mut scores: Vec<(Complex<f64>, Vector6<f64>)> = Vec::new();
+    for &l in eigs {
+        let Some(x) = eigenvector(a, l) else {
             continue;
-        }
-        if l.im.abs() > 1e-7 * mag {
-            if l.im > 0.0 {
-                complex.push((-l.re / mag, mag));
+        };
+        let total = x.norm();
+        // Cartesian displacement (complex) of the position part.
+        let mut w = Vector6::zeros();
+        let mut w_re = Vector6::zeros();
+        let mut w_im = Vector6::zeros();
+        for r in 0..6 {
+            let (mut re, mut im) = (0.0, 0.0);
+            for c in 0..7 {
+                re += j[(r, c)] * x[c].re;
+                im += j[(r, c)] * x[c].im;
             }
-        } else {
-            real.push(l.re);
+            w_re[r] = re;
+            w_im[r] = im;
         }
+        let mr = modal * w_re;
+        let mi = modal * w_im;
+        for k in 0..6 {
+            w[k] = (mr[k] * mr[k] + mi[k] * mi[k]).sqrt() / total.max(f64::MIN_POSITIVE);
+        }
+        scores.push((l, w));
     }
-    let mut candidates: Vec<(f64, f64, Vec<usize>)> = Vec::new(); // (ξ, ω, used real indices)
-    for (xi, w) in &complex {
-        candidates.push((*xi, *w, Vec::new()));
-    }
-    for a in 0..real.len() {
-        for b in (a + 1)..real.len() {
-            let (l1, l2) = (real[a], real[b]);
-            if l1 * l2 <= 0.0 {
-                continue;
+    (0..6)
+        .map(|k| {
+            let mut order: Vec<usize> = (0..scores.len()).collect();
+            order.sort_by(|p, q| scores[*q].1[k].total_cmp(&scores[*p].1[k]));
+            let picked: Vec<Complex<f64>> = order.iter().take(2).map(|i| scores[*i].0).collect();
+            if picked.len() < 2 {
+                return (f64::NAN, f64::NAN);
             }
-            let w = (l1 * l2).sqrt();
-            candidates.push((-(l1 + l2) / (2.0 * w), w, vec![a, b]));
-        }
-    }
-    let mut used_real = vec![false; real.len()];
-    let mut used_cand = vec![false; candidates.len()];
-    let mut order: Vec<usize> = (0..omegas.len()).collect();
-    order.sort_by(|a, b| omegas[*a].total_cmp(&omegas[*b]));
-    let mut out = vec![(f64::NAN, f64::NAN); omegas.len()];
-    for &m in &order {
-        let mut best: Option<(f64, usize)> = None;
-        for (c, (_, w, reals)) in candidates.iter().enumerate() {
-            if used_cand[c] || reals.iter().any(|r| used_real[*r]) {
-                continue;
+            let (l1, l2) = (picked[0], picked[1]);
+            if l1.im.abs() > 1e-7 * l1.norm() {
+                (-l1.re / l1.norm(), l1.norm())
+            } else {
+                let prod = l1.re * l2.re;
+                if prod <= 0.0 {
+                    return (f64::NAN, f64::NAN);
+                }
+                let w = prod.sqrt();
+                (-(l1.re + l2.re) / (2.0 * w), w)
             }
-            let d = (w / omegas[m]).ln().abs();
-            if best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, c));
-            }
-        }
-        if let Some((_, c)) = best {
-            used_cand[c] = true;
-            for r in &candidates[c].2 {
-                used_real[*r] = true;
-            }
-            out[m] = (candidates[c].0, candidates[c].1);
-        }
-    }
-    out
+        })
+        .collect()
 }
 
 fn jacobian(f: &dyn Fn(&[f64]) -> Vec<f64>, x0: &[f64], scale: &[f64]) -> DMatrix<f64> {
@@ -178,7 +208,7 @@ pub fn cartesian_mode_ratios(
     let lambda = (j * m_bar.try_inverse().ok_or("M̄ singular")? * j.transpose())
         .try_inverse()
         .ok_or("Λ singular")?;
-    let modes = undamped_modes(&lambda, &settings.stiffness);
+    let (modes, modal) = undamped_modes(&lambda, &settings.stiffness);
     let ctrl_cell = std::cell::RefCell::new(ctrl);
     let tau_d = |q: &SVector<f64, 7>, qd: &SVector<f64, 7>| {
         let mut out = Output::default();
@@ -192,7 +222,7 @@ pub fn cartesian_mode_ratios(
         *gravity(model, &mut d, q0)
     };
     let sv = |x: &[f64], k: usize| SVector::<f64, 7>::from_column_slice(&x[7 * k..7 * k + 7]);
-    let eigs: Vec<Complex<f64>> = match plant {
+    let (a, eigs): (DMatrix<f64>, Vec<Complex<f64>>) = match plant {
         Plant::RigidReduced => {
             let f = |x: &[f64]| {
                 let (q, qd) = (sv(x, 0), sv(x, 1));
@@ -214,7 +244,8 @@ pub fn cartesian_mode_ratios(
                 .chain(std::iter::repeat_n(0.0, 7))
                 .collect();
             let a = jacobian(&f, &x0, &[1.0; 14]);
-            a.complex_eigenvalues().iter().copied().collect()
+            let e = a.complex_eigenvalues().iter().copied().collect();
+            (a, e)
         }
         Plant::FlexibleWithTorqueLoop => {
             let theta0 = SVector::<f64, 7>::from_fn(|i, _| q0[i] + g0[i] / robot.k[i]);
@@ -251,15 +282,11 @@ pub fn cartesian_mode_ratios(
                 .chain(std::iter::repeat_n(0.0, 7))
                 .collect();
             let a = jacobian(&f, &x0, &[1.0; 28]);
-            a.complex_eigenvalues().iter().copied().collect()
+            let e = a.complex_eigenvalues().iter().copied().collect();
+            (a, e)
         }
     };
-    let omegas: Vec<f64> = modes.iter().map(|(w, _)| *w).collect();
-    let matched = match_modes(
-        &eigs,
-        &omegas,
-        0.05 * omegas.iter().copied().fold(f64::INFINITY, f64::min),
-    );
+    let matched = match_modes(&a, &eigs, &j, &modal);
     let xi_axes = settings.xi;
     // The mode → axis rule of the double-diagonalization design (greedy
     // on the energy shares); for the other designs the ξ of the dominant axis.

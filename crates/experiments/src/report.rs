@@ -94,6 +94,43 @@ fn damping_rows<'a>(m: &'a Metrics, experiment: &str, friction: bool) -> Vec<&'a
         .collect()
 }
 
+fn rows_xi(rows: &[&DampingMetrics]) -> [f64; 3] {
+    let mut xi = [0.7; 3];
+    for r in rows {
+        let k = match r.axis.as_str() {
+            "x" => 0,
+            "y" => 1,
+            _ => 2,
+        };
+        xi[k] = r.xi_requested;
+    }
+    xi
+}
+
+/// The flexible-plant damping ratio of the mode labelled `axis` for the
+/// design and translational ξ of a damping run, from `metrics.eigen`.
+fn flexible_xi(m: &Metrics, design: &str, xi: &[f64; 3], axis: &str) -> Option<f64> {
+    m.eigen
+        .iter()
+        .find(|e| e.design == design && (0..3).all(|k| (e.xi_requested[k] - xi[k]).abs() < 1e-9))
+        .and_then(|e| e.flexible.iter().find(|mr| mr.axis == axis))
+        .map(|mr| mr.xi_achieved)
+}
+
+fn friction_table(md: &mut String, label: &str, ps: &[PhaseMetrics]) {
+    for p in ps {
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {:.2} | {:.2} | {:.3} | {} |",
+            p.projection,
+            p.rms_cart_error_mm,
+            p.max_cart_error_mm,
+            p.nullspace_amplitude_rad,
+            p.period_s.map_or("–".to_string(), |x| format!("{x:.2} s"))
+        );
+    }
+}
+
 /// The report text.
 pub fn report(m: &Metrics) -> String {
     let mut md = String::new();
@@ -115,8 +152,8 @@ pub fn report(m: &Metrics) -> String {
     let ns = &m.nullspace;
     let sw = phases(ns, "phases");
     let single = phases(ns, "single");
-    nullspace_claims(&mut md, "switched online", &sw);
-    nullspace_claims(&mut md, "each projection alone", &single);
+    nullspace_claims(&mut md, "null space, switched online", &sw);
+    nullspace_claims(&mut md, "null space, each projection alone", &single);
     for (exp, fig) in [
         ("damping-factorization-0.7", "Fig. 5"),
         ("damping-factorization-0.3-1.0-0.3", "Fig. 6"),
@@ -128,23 +165,42 @@ pub fn report(m: &Metrics) -> String {
         }
         let mut parts = Vec::new();
         let mut ok = true;
+        let mut explained = true;
         for r in &rows {
             let expect = 100.0 * overshoot_from_xi(r.xi_requested);
             // Consistent: within 8 points of overshoot of the second-order
-            // value (the quasi-static design neglects Λ̇ and the torque loop).
+            // value of the requested ξ.
             let consistent = (r.step.overshoot_pct - expect).abs() <= 8.0;
             ok &= consistent;
+            // Otherwise: does the flexible-plant eigenvalue analysis predict it?
+            let flex = flexible_xi(m, &r.design, &rows_xi(&rows), &r.axis);
+            if !consistent {
+                explained &= flex.is_some_and(|x| (x - r.step.xi_estimated).abs() < 0.05);
+            }
             parts.push(format!(
-                "{}: ξ = {} → overshoot {:.1} % (ideal {:.1} %), ξ est. {:.2}",
-                r.axis, r.xi_requested, r.step.overshoot_pct, expect, r.step.xi_estimated
+                "{}: ξ = {} → overshoot {:.1} % (ideal {:.1} %), ξ est. {:.2}{}",
+                r.axis,
+                r.xi_requested,
+                r.step.overshoot_pct,
+                expect,
+                r.step.xi_estimated,
+                flex.map_or(String::new(), |x| format!(
+                    " (flexible-plant eigenvalues: {x:.2})"
+                ))
             ));
         }
+        let v = if ok {
+            verdict(true).to_string()
+        } else if explained {
+            "**partly**: the deviating axis matches the damping the linearised flexible-joint loop predicts; on the rigid reduced model (4) the design is exact (see the eigenvalue table)".to_string()
+        } else {
+            verdict(false).to_string()
+        };
         let _ = writeln!(
             md,
-            "| {fig}, {}: the step responses match the requested damping (ξ = 0.3 ≈ 37 % overshoot, ξ = 1 none) | no friction: {} | {} |",
+            "| {fig}, {}: the step responses match the requested damping (ξ = 0.3 ≈ 37 % overshoot, ξ = 1 none) | no friction: {} | {v} |",
             rows[0].design.replace('_', " "),
             parts.join("; "),
-            verdict(ok)
         );
         let cross: Vec<String> = rows
             .iter()
@@ -182,6 +238,18 @@ pub fn report(m: &Metrics) -> String {
             );
         }
     }
+    // The null space with the arm's motor friction.
+    let swf = phases(ns, "phases_friction");
+    let sf = phases(ns, "single_friction");
+    if !swf.is_empty() || !sf.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nThe null-space claims above are checked without motor friction: the LWR-like arm's motor friction, which the torque loop reduces only by 1 + K_T and which DLR compensated by a feed-forward term, damps the null-space oscillation until it dies (the injected energy of d_N grows with the square of the amplitude, the Coulomb losses only linearly). With that friction and no compensation:\n"
+        );
+        let _ = writeln!(md, "| run | projection | RMS ‖e_x‖ [mm] | max ‖e_x‖ [mm] | max ‖V(q − q_N)‖ [rad] | period |\n| --- | --- | --- | --- | --- | --- |");
+        friction_table(&mut md, "switched online", &swf);
+        friction_table(&mut md, "alone", &sf);
+    }
     // Eigen.
     if !m.eigen.is_empty() {
         let _ = writeln!(md, "\n## Damping ratios of the linearised closed loop\n");
@@ -210,9 +278,9 @@ pub fn report(m: &Metrics) -> String {
     // Figures.
     let _ = writeln!(md, "\n## Figures\n");
     let figs = [
-        ("nullspace", "Figs. 3 and 4: Cartesian error and projected joint error, projections switched online N1 → N3 → N2 (motor friction on)."),
-        ("nullspace-single", "The same, each projection alone from the same start."),
-        ("nullspace-nofriction", "Switched online, without motor friction."),
+        ("nullspace-nofriction", "Figs. 3 and 4: Cartesian error and projected joint error, projections switched online N1 → N3 → N2 (no motor friction)."),
+        ("nullspace-single", "The same, each projection alone from the same start (no motor friction)."),
+        ("nullspace", "Switched online, with the arm's motor friction: the oscillation dies."),
         ("damping-factorization-0.7", "Fig. 5: steps with the factorization design, ξ = 0.7 (friction on)."),
         ("damping-factorization-0.7-nofriction", "Fig. 5 without friction."),
         ("damping-factorization-0.3-1.0-0.3", "Fig. 6: factorization, ξ = (0.3, 1.0, 0.3) (friction on)."),

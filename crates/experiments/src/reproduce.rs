@@ -142,13 +142,13 @@ fn run_specs(opts: &Options) -> Result<Vec<RunSpec>, ReproduceError> {
                 friction,
                 single: None,
             });
-            if stem == "nullspace" && friction {
+            if stem == "nullspace" {
                 for (p, pname) in [
                     (Projection::N1, "n1"),
                     (Projection::N3, "n3"),
                     (Projection::N2, "n2"),
                 ] {
-                    let name = format!("nullspace-{pname}");
+                    let name = format!("nullspace-{pname}{suffix}");
                     let sc = variant(&base, &name, friction, |s| {
                         s.events.clear();
                         s.controller
@@ -336,6 +336,7 @@ fn nullspace_metrics(
     };
     let mut value = serde_json::Map::new();
     let mut singles: Vec<PhaseMetrics> = Vec::new();
+    let mut singles_friction: Vec<PhaseMetrics> = Vec::new();
     // (projection, t, ‖e_x‖, ‖V(q − q_N)‖) of each single-projection run.
     type Traces = (String, Vec<f64>, Vec<f64>, Vec<f64>);
     let mut single_series: Vec<Traces> = Vec::new();
@@ -350,8 +351,13 @@ fn nullspace_metrics(
         let duration = r.spec.scenario.spec.duration;
         match r.spec.single {
             Some(p) => {
-                singles.push(phase_metrics(p.name(), &t, &e, &ne, &nc, settle, duration));
-                single_series.push((p.name().to_string(), t.clone(), e.clone(), ne.clone()));
+                let m = phase_metrics(p.name(), &t, &e, &ne, &nc, settle, duration);
+                if r.spec.friction {
+                    singles_friction.push(m);
+                } else {
+                    singles.push(m);
+                    single_series.push((p.name().to_string(), t.clone(), e.clone(), ne.clone()));
+                }
             }
             None => {
                 // Phases between the switching events.
@@ -413,9 +419,9 @@ fn nullspace_metrics(
                 out.stack(name, &[f3, f4])?;
                 value.insert(
                     if r.spec.friction {
-                        "phases".into()
+                        "phases_friction".into()
                     } else {
-                        "phases_nofriction".into()
+                        "phases".into()
                     },
                     serde_json::to_value(&phases).unwrap_or_default(),
                 );
@@ -424,7 +430,7 @@ fn nullspace_metrics(
     }
     if !single_series.is_empty() {
         let mut f3 = Figure::new(
-            "Cartesian error ‖e_x‖, each projection alone from the same start",
+            "Cartesian error ‖e_x‖, each projection alone from the same start (no friction)",
             "time [s]",
             "Cartesian error ‖e_x‖ [mm]",
         );
@@ -451,6 +457,10 @@ fn nullspace_metrics(
         value.insert(
             "single".into(),
             serde_json::to_value(&singles).unwrap_or_default(),
+        );
+        value.insert(
+            "single_friction".into(),
+            serde_json::to_value(&singles_friction).unwrap_or_default(),
         );
     }
     Ok(serde_json::Value::Object(value))
