@@ -35,6 +35,11 @@ pub struct ReproduceArgs {
     /// Directory of the paper's scenario files.
     #[arg(long, default_value = "scenarios/paper")]
     scenarios: PathBuf,
+    /// Instead of the experiments, sweep a parameter: `stiffness` repeats
+    /// the damping experiment over the translational stiffness and compares
+    /// requested with achieved damping per design.
+    #[arg(long, value_name = "PARAMETER")]
+    sweep: Option<String>,
 }
 
 /// Arguments of `impedance bench sim`.
@@ -107,6 +112,23 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
         out: args.out.clone(),
         names: args.names.clone(),
     };
+    if let Some(p) = &args.sweep {
+        if p != "stiffness" {
+            bail!("--sweep {p}: the sweeps are: stiffness");
+        }
+        let points = impedance_experiments::reproduce::sweep_stiffness(&opts, &progress)?;
+        if let Ok(b) = bars.lock() {
+            for pb in b.values() {
+                pb.finish_and_clear();
+            }
+        }
+        println!(
+            "{} points; wrote {}/sweep-stiffness.md, .json, .png, .svg",
+            points.len(),
+            args.out.display()
+        );
+        return Ok(());
+    }
     let metrics = reproduce(&opts, &progress)?;
     if let Ok(b) = bars.lock() {
         for pb in b.values() {

@@ -679,3 +679,201 @@ pub fn reproduce(
     })?;
     Ok(metrics)
 }
+
+/// One point of the stiffness sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepPoint {
+    /// Design.
+    pub design: String,
+    /// Translational stiffness, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Axis.
+    pub axis: String,
+    /// ξ requested.
+    pub xi_requested: f64,
+    /// ξ from the overshoot of the simulated step (1 = no overshoot).
+    pub xi_step: f64,
+    /// Overshoot, %.
+    pub overshoot_pct: f64,
+    /// ξ of the linearised rigid reduced model (4).
+    pub xi_rigid: f64,
+    /// ξ of the linearised flexible-joint model with the torque loop.
+    pub xi_flexible: f64,
+}
+
+/// Translational stiffness values of `--sweep stiffness`, N/m.
+pub const SWEEP_STIFFNESS: [f64; 5] = [500.0, 1000.0, 2000.0, 4000.0, 8000.0];
+
+/// `impedance reproduce --sweep stiffness`: the damping experiment with
+/// ξ = (0.3, 1.0, 0.3) for both designs over [`SWEEP_STIFFNESS`] (no
+/// friction), requested against achieved ξ per axis from the step responses
+/// and the linearised closed loop. Writes `sweep-stiffness.{json,md,png,svg}`.
+///
+/// # Errors
+/// The first failing run or output.
+pub fn sweep_stiffness(
+    opts: &Options,
+    progress: &(dyn Fn(&str, f64) + Sync),
+) -> Result<Vec<SweepPoint>, ReproduceError> {
+    std::fs::create_dir_all(&opts.out).map_err(|e| ReproduceError::Output {
+        path: opts.out.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let base = load(opts, "damping-factorization-0.3-1.0-0.3")?;
+    let robot = load_robot::<7>(&base.robot_file).map_err(|e| ReproduceError::Run {
+        name: "sweep".into(),
+        message: e.to_string(),
+    })?;
+    let q0 = SVector::<f64, 7>::from_iterator(
+        base.spec
+            .initial
+            .q_deg
+            .clone()
+            .unwrap_or_default()
+            .into_iter()
+            .map(f64::to_radians),
+    );
+    let mut jobs = Vec::new();
+    for design in ["factorization", "double_diagonalization"] {
+        for k in SWEEP_STIFFNESS {
+            let name = format!("sweep-{design}-{k}");
+            let sc = variant(&base, &name, false, |s| {
+                if let Some(toml::Value::Table(st)) = s.controller.get_mut("stiffness") {
+                    st.insert(
+                        "translational".into(),
+                        toml::Value::Array(vec![toml::Value::Float(k); 3]),
+                    );
+                }
+                if let Some(toml::Value::Table(d)) = s.controller.get_mut("damping") {
+                    d.insert("design".into(), toml::Value::String(design.into()));
+                }
+            })?;
+            jobs.push((design, k, sc));
+        }
+    }
+    let points: Vec<Vec<SweepPoint>> = jobs
+        .into_par_iter()
+        .map(|(design, k, sc)| {
+            let spec = RunSpec {
+                name: sc.name.clone(),
+                experiment: "sweep".into(),
+                scenario: sc,
+                friction: false,
+                single: None,
+            };
+            let r = execute(spec, progress)?;
+            let err = |m: String| ReproduceError::Run {
+                name: r.spec.name.clone(),
+                message: m,
+            };
+            let t = col(&r.log, "t[s]").map_err(err)?;
+            let pos: Vec<Vec<f64>> = AXES
+                .iter()
+                .map(|a| col(&r.log, &format!("x_{a}[m]")))
+                .collect::<Result<_, _>>()
+                .map_err(err)?;
+            let cfg = controller_config(&r.spec.scenario).map_err(err)?;
+            let settings = cfg.settings::<7>().map_err(|e| err(e.to_string()))?;
+            let rigid =
+                cartesian_mode_ratios(&robot.model, &robot.params, &cfg, &q0, Plant::RigidReduced)
+                    .map_err(err)?;
+            let flex = cartesian_mode_ratios(
+                &robot.model,
+                &robot.params,
+                &cfg,
+                &q0,
+                Plant::FlexibleWithTorqueLoop,
+            )
+            .map_err(err)?;
+            let mut out = Vec::new();
+            for (axis, t0, t1, step) in step_schedule(&r.spec.scenario) {
+                let others = [&pos[(axis + 1) % 3][..], &pos[(axis + 2) % 3][..]];
+                let m = step_metrics(&t, &pos[axis], others, t0, t1, step);
+                let find = |v: &[ModeRatio]| {
+                    v.iter()
+                        .find(|mr| mr.axis == AXES[axis])
+                        .map_or(f64::NAN, |mr| mr.xi_achieved)
+                };
+                out.push(SweepPoint {
+                    design: design.to_string(),
+                    stiffness_n_per_m: k,
+                    axis: AXES[axis].to_string(),
+                    xi_requested: settings.xi[axis],
+                    xi_step: m.xi_estimated,
+                    overshoot_pct: m.overshoot_pct,
+                    xi_rigid: find(&rigid),
+                    xi_flexible: find(&flex),
+                });
+            }
+            Ok(out)
+        })
+        .collect::<Result<_, ReproduceError>>()?;
+    let points: Vec<SweepPoint> = points.into_iter().flatten().collect();
+    let out = Outputs { dir: &opts.out };
+    let mut fig = Figure::new(
+        "Achieved damping ratio over the stiffness, requested ξ = (0.3, 1.0, 0.3)",
+        "translational stiffness [N/m]",
+        "ξ from the step overshoot",
+    );
+    let mut idx = 0;
+    for design in ["factorization", "double_diagonalization"] {
+        for axis in AXES {
+            let pts: Vec<&SweepPoint> = points
+                .iter()
+                .filter(|p| p.design == design && p.axis == axis)
+                .collect();
+            fig.series.push(Series {
+                label: format!(
+                    "{} {axis}",
+                    if design == "factorization" {
+                        "fact."
+                    } else {
+                        "d. diag."
+                    }
+                ),
+                x: pts.iter().map(|p| p.stiffness_n_per_m).collect(),
+                y: pts.iter().map(|p| p.xi_step).collect(),
+                style: style(idx % 3, design != "factorization"),
+            });
+            idx += 1;
+        }
+    }
+    fig.hlines.push(Band {
+        y: 0.3,
+        label: "ξ = 0.3 requested (x, z)".into(),
+    });
+    fig.hlines.push(Band {
+        y: 1.0,
+        label: "ξ = 1 requested (y)".into(),
+    });
+    fig.y_range = Some((0.0, 1.3));
+    out.figure("sweep-stiffness", &fig)?;
+    let json_path = opts.out.join("sweep-stiffness.json");
+    let text = serde_json::to_string_pretty(&points).unwrap_or_default();
+    std::fs::write(&json_path, text).map_err(|e| ReproduceError::Output {
+        path: json_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let mut md = String::from(
+        "# Requested against achieved damping over the stiffness\n\nThe damping experiment (40 mm steps in x, y, z; ξ = (0.3, 1.0, 0.3), rotational 300 N·m/rad with ξ = 0.7; no friction) repeated over the translational stiffness. ξ(step) comes from the overshoot of the simulated response (1 means no overshoot; the estimate is ill-conditioned near 1: an overshoot of 0.5 % already reads as ξ = 0.86); ξ(a) and ξ(b) from the linearised closed loop on the rigid reduced model (4) and on the flexible-joint model with the torque loop.\n\n![sweep](sweep-stiffness.png)\n\n| design | K [N/m] | axis | ξ requested | overshoot [%] | ξ (step) | ξ (a) rigid | ξ (b) flexible |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for p in &points {
+        md.push_str(&format!(
+            "| {} | {:.0} | {} | {} | {:.1} | {:.3} | {:.3} | {:.3} |\n",
+            p.design.replace('_', " "),
+            p.stiffness_n_per_m,
+            p.axis,
+            p.xi_requested,
+            p.overshoot_pct,
+            p.xi_step,
+            p.xi_rigid,
+            p.xi_flexible
+        ));
+    }
+    let md_path = opts.out.join("sweep-stiffness.md");
+    std::fs::write(&md_path, md).map_err(|e| ReproduceError::Output {
+        path: md_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    Ok(points)
+}
