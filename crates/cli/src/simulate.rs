@@ -45,9 +45,9 @@ pub struct ReproduceArgs {
 /// Arguments of `impedance bench sim`.
 #[derive(Args, Debug)]
 pub struct BenchSimArgs {
-    /// Scenario to time (default: scenarios/sim/bench.toml, the LWR-like arm
-    /// with the full impedance controller for 10 s).
-    #[arg(long, default_value = "scenarios/sim/bench.toml")]
+    /// Scenario to time (default: the LWR-like arm with the full impedance
+    /// controller and the torque loop for 10 s).
+    #[arg(long, default_value = "scenarios/sim/bench-impedance.toml")]
     scenario: PathBuf,
     /// Print JSON.
     #[arg(long)]

@@ -609,6 +609,30 @@ impl<const N: usize> ImpedanceController<N> {
         }
     }
 
+    /// `N1` applied to three vectors with one factorisation solve.
+    fn n1_times3(
+        &self,
+        a: &SVector<f64, N>,
+        b: &SVector<f64, N>,
+        c: &SVector<f64, N>,
+        j: &SMatrix<f64, 6, N>,
+    ) -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>) {
+        match (&self.jjt_chol, self.use_svd) {
+            (Some(ch), false) => {
+                let x = SMatrix::<f64, N, 3>::from_columns(&[*a, *b, *c]);
+                let mut y = j * x;
+                ch.solve_in_place(&mut y);
+                let p = x - j.transpose() * y;
+                (p.column(0).into(), p.column(1).into(), p.column(2).into())
+            }
+            _ => (
+                self.svd.project_n1(a, RANK_TOL),
+                self.svd.project_n1(b, RANK_TOL),
+                self.svd.project_n1(c, RANK_TOL),
+            ),
+        }
+    }
+
     /// The projected null-space torque for `projection`.
     fn project(
         &self,
@@ -752,8 +776,8 @@ impl<const N: usize> ImpedanceController<N> {
         };
         // Null space: energy and the excitation limiter.
         let delta = q - self.settings.q_n;
-        let n1_delta = self.n1_times(&delta, &j);
-        let n1_qd = self.n1_times(qd, &j);
+        // N1 applied to (q − q_N), q̇ and the tracked null-space direction at once.
+        let (n1_delta, n1_qd, n1_dir) = self.n1_times3(&delta, qd, &self.null_dir, &j);
         let k_mean = self.k_n.sum() / N as f64;
         let null_energy = 0.5 * n1_qd.dot(&(m_bar * n1_qd)) + 0.5 * k_mean * delta.dot(&n1_delta);
         let d_scale = match self.settings.nullspace_amplitude {
@@ -787,7 +811,7 @@ impl<const N: usize> ImpedanceController<N> {
         self.tau_prev = tau;
         self.tau_prev_valid = true;
         // Diagnostics. The null-space direction follows N1 continuously.
-        let mut z = self.n1_times(&self.null_dir, &j);
+        let mut z = n1_dir;
         if z.norm() < 1e-6 {
             // First cycle (or the direction left the null space): start from
             // the largest column of N1.

@@ -43,25 +43,35 @@ impl<const N: usize> Cholesky<N> {
         Some(Self { l, inv_diag })
     }
 
-    /// Solves `A x = b` in place for every column of `b`.
+    /// Solves `A x = b` in place for every column of `b`. The columns are
+    /// processed together, row by row, so their independent recurrences
+    /// overlap.
     #[inline]
     pub fn solve_in_place<const C: usize>(&self, b: &mut SMatrix<f64, N, C>) {
-        for c in 0..C {
-            // L y = b
-            for i in 0..N {
-                let mut s = b[(i, c)];
-                for k in 0..i {
-                    s -= self.l[(i, k)] * b[(k, c)];
+        // L y = b
+        for i in 0..N {
+            for k in 0..i {
+                let lik = self.l[(i, k)];
+                for c in 0..C {
+                    b[(i, c)] -= lik * b[(k, c)];
                 }
-                b[(i, c)] = s * self.inv_diag[i];
             }
-            // Lᵀ x = y
-            for i in (0..N).rev() {
-                let mut s = b[(i, c)];
-                for k in (i + 1)..N {
-                    s -= self.l[(k, i)] * b[(k, c)];
+            let inv = self.inv_diag[i];
+            for c in 0..C {
+                b[(i, c)] *= inv;
+            }
+        }
+        // Lᵀ x = y
+        for i in (0..N).rev() {
+            for k in (i + 1)..N {
+                let lki = self.l[(k, i)];
+                for c in 0..C {
+                    b[(i, c)] -= lki * b[(k, c)];
                 }
-                b[(i, c)] = s * self.inv_diag[i];
+            }
+            let inv = self.inv_diag[i];
+            for c in 0..C {
+                b[(i, c)] *= inv;
             }
         }
     }
