@@ -142,7 +142,7 @@ impl<const N: usize> Default for SmallestEigen<N> {
 impl<const N: usize> SmallestEigen<N> {
     /// Updates the estimate for `a`, given its Cholesky factor.
     pub fn update(&mut self, a: &SMatrix<f64, N, N>, chol: &Cholesky<N>) {
-        let iterations = if self.warm { 2 } else { 30 };
+        let iterations = if self.warm { 1 } else { 30 };
         let mut v = self.vector;
         for _ in 0..iterations {
             let w = chol.solve_vec(&v);
@@ -211,6 +211,29 @@ fn jacobi_rotation(app: f64, aqq: f64, apq: f64) -> (f64, f64) {
     }
 }
 
+/// Pair `slot` of round `round` of the round-robin (circle) schedule on `n`
+/// indices: every pair appears once in the `n − 1` rounds (`n` even; for odd
+/// `n` a dummy index sits out), and the pairs of one round are disjoint.
+/// Returned with the smaller index first; `None` for the dummy's pair.
+#[inline]
+fn round_robin_pair(n: usize, round: usize, slot: usize) -> Option<(usize, usize)> {
+    let m = n + (n % 2); // even
+    let pos = |i: usize| -> usize {
+        // Index 0 stays; the others rotate.
+        if i == 0 {
+            0
+        } else {
+            1 + (i - 1 + round) % (m - 1)
+        }
+    };
+    let a = pos(slot);
+    let b = pos(m - 1 - slot);
+    if a >= n || b >= n || a == b {
+        return None;
+    }
+    Some((a.min(b), a.max(b)))
+}
+
 /// Upper bound on Jacobi sweeps per update (convergence is quadratic; a cold
 /// start of a 6×6 needs about 6).
 pub const MAX_SWEEPS: usize = 20;
@@ -239,37 +262,21 @@ impl<const N: usize> WarmEigen<N> {
         if a.iter().any(|x| !x.is_finite()) {
             return false;
         }
-        // Plain arrays: d = Vᵀ A V (symmetric, both triangles kept), v = V.
-        let mut v = [[0.0_f64; N]; N]; // v[col][row]
-        for (c, col) in v.iter_mut().enumerate() {
-            for (r, x) in col.iter_mut().enumerate() {
-                *x = self.vectors[(r, c)];
-            }
-        }
-        let mut av = [[0.0_f64; N]; N]; // (A V) by column
-        for c in 0..N {
-            for r in 0..N {
-                let mut s = 0.0;
-                for k in 0..N {
-                    s += a[(r, k)] * v[c][k];
-                }
-                av[c][r] = s;
-            }
-        }
+        // d = Vᵀ A V (by nalgebra's small products), then plain arrays for
+        // the rotations: d symmetric with both triangles, v[col][row] = V.
+        let dm = self.vectors.transpose() * (a * self.vectors);
         let mut d = [[0.0_f64; N]; N];
+        let mut v = [[0.0_f64; N]; N];
         for p in 0..N {
-            for q in p..N {
-                let mut s = 0.0;
-                for k in 0..N {
-                    s += v[p][k] * av[q][k];
-                }
-                d[p][q] = s;
-                d[q][p] = s;
+            for q in 0..N {
+                d[p][q] = 0.5 * (dm[(p, q)] + dm[(q, p)]);
+                v[p][q] = self.vectors[(q, p)];
             }
         }
-        let scale = a
-            .iter()
-            .fold(0.0_f64, |m, x| m.max(x.abs()))
+        // Scale: the largest diagonal entry in absolute value (for a positive
+        // semidefinite A, its largest entry).
+        let scale = (0..N)
+            .fold(0.0_f64, |m, i| m.max(d[i][i].abs()))
             .max(f64::MIN_POSITIVE);
         // A cold start always converges fully.
         let tol = if self.updates == 0 {
@@ -289,13 +296,24 @@ impl<const N: usize> WarmEigen<N> {
                 break;
             }
             sweeps += 1;
-            for p in 0..N {
-                for q in (p + 1)..N {
+            // A round-robin sweep: each round is a set of disjoint pairs,
+            // whose rotation parameters are independent of one another.
+            for round in 0..N.saturating_sub(1) + (N % 2) {
+                let mut params = [(0usize, 0usize, 0.0_f64, 1.0_f64, 0.0_f64); 8];
+                let mut n_par = 0;
+                for slot in 0..N.div_ceil(2) {
+                    let Some((p, q)) = round_robin_pair(N, round, slot) else {
+                        continue;
+                    };
                     let apq = d[p][q];
-                    if apq.abs() <= tol {
+                    if apq.abs() <= tol || n_par >= params.len() {
                         continue;
                     }
                     let (t, c) = jacobi_rotation(d[p][p], d[q][q], apq);
+                    params[n_par] = (p, q, t, c, apq);
+                    n_par += 1;
+                }
+                for &(p, q, t, c, apq) in &params[..n_par] {
                     let s = t * c;
                     // D ← Jᵀ D J in the (p, q) plane, on the symmetric storage.
                     #[allow(clippy::needless_range_loop)] // rows and columns of d at once
@@ -528,6 +546,25 @@ mod tests {
         };
         let a = Matrix6::from_fn(|_, _| r());
         a * a.transpose() + Matrix6::identity() * 0.1
+    }
+
+    #[test]
+    fn round_robin_covers_every_pair_once_with_disjoint_rounds() {
+        for n in [2usize, 3, 6, 7] {
+            let rounds = n.saturating_sub(1) + (n % 2);
+            let mut seen = std::collections::HashSet::new();
+            for r in 0..rounds {
+                let mut used = std::collections::HashSet::new();
+                for slot in 0..n.div_ceil(2) {
+                    if let Some((p, q)) = round_robin_pair(n, r, slot) {
+                        assert!(p < q && q < n);
+                        assert!(used.insert(p) && used.insert(q), "round {r} not disjoint");
+                        assert!(seen.insert((p, q)), "pair ({p}, {q}) twice");
+                    }
+                }
+            }
+            assert_eq!(seen.len(), n * (n - 1) / 2, "n = {n}");
+        }
     }
 
     #[test]
