@@ -37,10 +37,11 @@ fn main() {
         .map(|k| {
             let t = k as f64 * 1e-3;
             let q = SVector::<f64, 7>::from_fn(|i, _| {
-                centre[i] + 0.3 * ((0.3 + 0.05 * i as f64) * 6.28 * t + i as f64).sin()
+                centre[i]
+                    + 0.3 * ((0.3 + 0.05 * i as f64) * std::f64::consts::TAU * t + i as f64).sin()
             });
             let qd = SVector::<f64, 7>::from_fn(|i, _| {
-                0.5 * ((0.3 + 0.05 * i as f64) * 6.28 * t + i as f64).cos()
+                0.5 * ((0.3 + 0.05 * i as f64) * std::f64::consts::TAU * t + i as f64).cos()
             });
             [q, qd]
         })
