@@ -431,43 +431,7 @@ impl<const N: usize> WarmSvd<N> {
         }
         let mut a = j.transpose() * self.rotation;
         let mut r = self.rotation;
-        let mut sweeps = 0;
-        for _ in 0..MAX_SWEEPS {
-            let mut rotated = false;
-            for p in 0..6 {
-                for q in (p + 1)..6 {
-                    let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
-                    for k in 0..N {
-                        let (x, y) = (a[(k, p)], a[(k, q)]);
-                        alpha += x * x;
-                        beta += y * y;
-                        gamma += x * y;
-                    }
-                    if gamma == 0.0 || gamma.abs() <= 1e-15 * (alpha * beta).sqrt() {
-                        continue;
-                    }
-                    rotated = true;
-                    let zeta = (beta - alpha) / (2.0 * gamma);
-                    let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                    let c = 1.0 / (1.0 + t * t).sqrt();
-                    let s = c * t;
-                    for k in 0..N {
-                        let (x, y) = (a[(k, p)], a[(k, q)]);
-                        a[(k, p)] = c * x - s * y;
-                        a[(k, q)] = s * x + c * y;
-                    }
-                    for k in 0..6 {
-                        let (x, y) = (r[(k, p)], r[(k, q)]);
-                        r[(k, p)] = c * x - s * y;
-                        r[(k, q)] = s * x + c * y;
-                    }
-                }
-            }
-            if !rotated {
-                break;
-            }
-            sweeps += 1;
-        }
+        let sweeps = impedance_rbd::orthogonalize_columns(&mut a, &mut r, 1e-15, MAX_SWEEPS);
         // Keep the rotation orthonormal.
         for jj in 0..6 {
             for k in 0..jj {

@@ -527,13 +527,15 @@ fn damping_metrics(
     Ok(rows)
 }
 
-fn eigen_entries(opts: &Options) -> Result<Vec<EigenEntry>, ReproduceError> {
-    let base = load(opts, "damping-factorization-0.7")?;
-    let err = |m: String| ReproduceError::Run {
-        name: "eigen".into(),
-        message: m,
-    };
-    let robot = load_robot::<7>(&base.robot_file).map_err(|e| err(e.to_string()))?;
+/// The robot of a scenario and its start pose `q₀`.
+fn start(
+    base: &Scenario,
+    name: &str,
+) -> Result<(impedance_sim::Robot<7>, SVector<f64, 7>), ReproduceError> {
+    let robot = load_robot::<7>(&base.robot_file).map_err(|e| ReproduceError::Run {
+        name: name.to_string(),
+        message: e.to_string(),
+    })?;
     let q0 = SVector::<f64, 7>::from_iterator(
         base.spec
             .initial
@@ -543,6 +545,16 @@ fn eigen_entries(opts: &Options) -> Result<Vec<EigenEntry>, ReproduceError> {
             .into_iter()
             .map(f64::to_radians),
     );
+    Ok((robot, q0))
+}
+
+fn eigen_entries(opts: &Options) -> Result<Vec<EigenEntry>, ReproduceError> {
+    let base = load(opts, "damping-factorization-0.7")?;
+    let err = |m: String| ReproduceError::Run {
+        name: "eigen".into(),
+        message: m,
+    };
+    let (robot, q0) = start(&base, "eigen")?;
     let cfg0 = controller_config(&base).map_err(err)?;
     let sets: [(&str, [f64; 6]); 2] = [
         ("0.7", [0.7; 6]),
@@ -720,19 +732,7 @@ pub fn sweep_stiffness(
         message: e.to_string(),
     })?;
     let base = load(opts, "damping-factorization-0.3-1.0-0.3")?;
-    let robot = load_robot::<7>(&base.robot_file).map_err(|e| ReproduceError::Run {
-        name: "sweep".into(),
-        message: e.to_string(),
-    })?;
-    let q0 = SVector::<f64, 7>::from_iterator(
-        base.spec
-            .initial
-            .q_deg
-            .clone()
-            .unwrap_or_default()
-            .into_iter()
-            .map(f64::to_radians),
-    );
+    let (robot, q0) = start(&base, "sweep")?;
     let mut jobs = Vec::new();
     for design in ["factorization", "double_diagonalization"] {
         for k in SWEEP_STIFFNESS {

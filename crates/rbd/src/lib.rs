@@ -47,5 +47,5 @@ pub use model::{
     BodyInertia, ChainSpec, Frame, FrameId, FrameSpec, Joint, JointKind, JointLimits, JointSpec,
     Model,
 };
-pub use opspace::{right_singular_vectors, OpSpace, RANK_TOL};
+pub use opspace::{orthogonalize_columns, right_singular_vectors, OpSpace, RANK_TOL};
 pub use spatial::{Force, Motion, Placement, SpatialInertia};

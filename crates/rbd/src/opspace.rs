@@ -119,36 +119,8 @@ pub fn right_singular_vectors<const N: usize>(
     j: &SMatrix<f64, 6, N>,
 ) -> (SMatrix<f64, N, 6>, Vector6<f64>) {
     let mut a = j.transpose();
-    for _sweep in 0..60 {
-        let mut rotated = false;
-        for p in 0..6 {
-            for q in (p + 1)..6 {
-                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
-                for r in 0..N {
-                    let (x, y) = (a[(r, p)], a[(r, q)]);
-                    alpha += x * x;
-                    beta += y * y;
-                    gamma += x * y;
-                }
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                for r in 0..N {
-                    let (x, y) = (a[(r, p)], a[(r, q)]);
-                    a[(r, p)] = c * x - s * y;
-                    a[(r, q)] = s * x + c * y;
-                }
-            }
-        }
-        if !rotated {
-            break;
-        }
-    }
+    let mut rotation = Matrix6::identity();
+    orthogonalize_columns(&mut a, &mut rotation, f64::EPSILON, 60);
     let mut norms = [0.0; 6];
     for (k, n) in norms.iter_mut().enumerate() {
         *n = a.column(k).norm();
@@ -164,4 +136,57 @@ pub fn right_singular_vectors<const N: usize>(
         }
     }
     (u, sigma)
+}
+
+/// One-sided Jacobi (Hestenes) orthogonalisation: rotates pairs of columns of
+/// `a` (N×6) until every pair is orthogonal to `tol` relative to the product
+/// of their norms, applying the same plane rotations to the columns of
+/// `rotation` (6×6), so that `a_in · rotation_in⁻¹ · rotation_out = a_out`.
+/// Starting from the previous call's `rotation` (with `a = Jᵀ · rotation`)
+/// makes it a warm-started SVD. Returns the number of sweeps that rotated;
+/// at most `max_sweeps` are made. No allocation.
+pub fn orthogonalize_columns<const N: usize>(
+    a: &mut SMatrix<f64, N, 6>,
+    rotation: &mut Matrix6<f64>,
+    tol: f64,
+    max_sweeps: usize,
+) -> usize {
+    let mut sweeps = 0;
+    for _ in 0..max_sweeps {
+        let mut rotated = false;
+        for p in 0..6 {
+            for q in (p + 1)..6 {
+                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                for r in 0..N {
+                    let (x, y) = (a[(r, p)], a[(r, q)]);
+                    alpha += x * x;
+                    beta += y * y;
+                    gamma += x * y;
+                }
+                if gamma == 0.0 || gamma.abs() <= tol * (alpha * beta).sqrt() {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for r in 0..N {
+                    let (x, y) = (a[(r, p)], a[(r, q)]);
+                    a[(r, p)] = c * x - s * y;
+                    a[(r, q)] = s * x + c * y;
+                }
+                for r in 0..6 {
+                    let (x, y) = (rotation[(r, p)], rotation[(r, q)]);
+                    rotation[(r, p)] = c * x - s * y;
+                    rotation[(r, q)] = s * x + c * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+        sweeps += 1;
+    }
+    sweeps
 }
