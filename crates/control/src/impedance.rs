@@ -235,6 +235,8 @@ pub struct ImpedanceController<const N: usize> {
     k_n: SVector<f64, N>,
     d_n: SVector<f64, N>,
     b_scaled: SVector<f64, N>,
+    /// True once the smoothed gains have reached their targets.
+    gains_settled: bool,
     // Setpoint filter: pose, twist and acceleration.
     x_f: Placement,
     v_f: Vector6<f64>,
@@ -302,6 +304,7 @@ impl<const N: usize> ImpedanceController<N> {
             k_n: settings.k_n,
             d_n: settings.d_n,
             b_scaled,
+            gains_settled: true,
             x_f: Placement::identity(),
             v_f: Vector6::zeros(),
             a_f: Vector6::zeros(),
@@ -446,6 +449,7 @@ impl<const N: usize> ImpedanceController<N> {
     pub fn set_stiffness(&mut self, k: &Matrix6<f64>) -> Result<(), ConfigError> {
         crate::config::check_stiffness(k, "stiffness")?;
         self.k_target = *k;
+        self.gains_settled = false;
         Ok(())
     }
 
@@ -462,6 +466,7 @@ impl<const N: usize> ImpedanceController<N> {
                 reason: e.to_string(),
             })?;
         self.xi_target = *xi;
+        self.gains_settled = false;
         self.damping.reassign();
         Ok(())
     }
@@ -474,6 +479,7 @@ impl<const N: usize> ImpedanceController<N> {
         q_n: &SVector<f64, N>,
     ) {
         self.k_n_target = *k_n;
+        self.gains_settled = false;
         self.d_n_target = *d_n;
         self.settings.q_n = *q_n;
     }
@@ -568,12 +574,17 @@ impl<const N: usize> ImpedanceController<N> {
         } else {
             1.0
         };
-        if approach(&mut self.k, &self.k_target, alpha_g) {
-            self.k_sqrt = sqrt_spd(&self.k, &mut self.k_eig);
+        if !self.gains_settled {
+            let mut moving = false;
+            if approach(&mut self.k, &self.k_target, alpha_g) {
+                self.k_sqrt = sqrt_spd(&self.k, &mut self.k_eig);
+                moving = true;
+            }
+            moving |= approach(&mut self.xi, &self.xi_target, alpha_g);
+            moving |= approach(&mut self.k_n, &self.k_n_target, alpha_g);
+            moving |= approach(&mut self.d_n, &self.d_n_target, alpha_g);
+            self.gains_settled = !moving;
         }
-        approach(&mut self.xi, &self.xi_target, alpha_g);
-        approach(&mut self.k_n, &self.k_n_target, alpha_g);
-        approach(&mut self.d_n, &self.d_n_target, alpha_g);
         if s.setpoint_time <= 0.0 {
             return (input.x_d, input.v_d, input.a_d);
         }

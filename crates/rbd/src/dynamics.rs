@@ -276,14 +276,22 @@ pub fn all_terms<const N: usize>(
 }
 
 /// Like [`all_terms`], plus the Coriolis matrix `data.c` and `J̇` in
-/// `data.jdot`: what the passive impedance law needs.
+/// `data.jdot`: what the passive impedance law needs. With `C` at hand the
+/// nonlinear effects come as `C q̇ + g` instead of a second RNEA pass.
 pub fn all_terms_with_coriolis<const N: usize>(
     model: &Model<N>,
     data: &mut Data<N>,
     q: &SVector<f64, N>,
     qd: &SVector<f64, N>,
 ) {
-    all_terms(model, data, q, qd);
+    forward_kinematics(model, data, q);
+    inertia_pass(model, data);
+    velocity_pass(data, qd);
+    fill_ee_jacobian(model, data);
+    fill_ee_jdot_qd(model, data, qd);
+    fill_gravity(model, data);
+    crba_pass(data);
     coriolis_pass(data);
+    data.nle = data.c * qd + data.g;
     crate::kinematics::fill_ee_jdot(model, data);
 }
