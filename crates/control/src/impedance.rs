@@ -38,10 +38,11 @@ const RANK_TOL: f64 = 1e-10;
 
 /// Relative off-diagonal tolerance of the warm-started eigensolvers in the
 /// cycle: the decompositions diagonalise the current matrix to this
-/// accuracy (about one Jacobi sweep per cycle at 1 kHz), so the damping is
-/// the exact design for an inertia within 1e-6 of `Λ`, far below anything
-/// the closed loop feels. A cold start converges to round-off.
-pub const RT_EIGEN_TOL: f64 = 1e-6;
+/// accuracy (a first-order step, or one Jacobi sweep, per cycle at 1 kHz),
+/// so the damping is the exact design for an inertia within 1e-4 of `Λ`,
+/// far below anything the closed loop feels. A cold start converges to
+/// round-off.
+pub const RT_EIGEN_TOL: f64 = 1e-4;
 
 /// What the controller reads every cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]

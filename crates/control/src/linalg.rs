@@ -285,6 +285,61 @@ impl<const N: usize> WarmEigen<N> {
             self.tolerance
         } * scale;
         let mut sweeps = 0;
+        // Warm case: every off-diagonal entry small against its diagonal
+        // gap. Then one first-order step does the work of a sweep: with
+        // Ω_pq = d_pq / (d_qq − d_pp) (antisymmetric), V ← V (I + Ω + ½Ω²)
+        // leaves off-diagonal terms of second order, and the diagonal gains
+        // the second-order eigenvalue shifts Σ_q d_pq² / (d_pp − d_qq).
+        if self.updates > 0 {
+            let mut first_order = true;
+            let mut any = false;
+            let mut omega = SMatrix::<f64, N, N>::zeros();
+            let mut shift = [0.0_f64; N];
+            for p in 0..N {
+                for q in (p + 1)..N {
+                    let apq = d[p][q];
+                    if apq.abs() <= tol {
+                        continue;
+                    }
+                    let gap = d[q][q] - d[p][p];
+                    if gap.abs() <= 1e3 * apq.abs() {
+                        first_order = false;
+                        break;
+                    }
+                    any = true;
+                    let w = apq / gap;
+                    // The step leaves off-diagonal terms of order d_pq Ω_pq.
+                    if (apq * w).abs() * N as f64 > tol {
+                        first_order = false;
+                        break;
+                    }
+                    omega[(p, q)] = w;
+                    omega[(q, p)] = -w;
+                    shift[p] -= apq * w;
+                    shift[q] += apq * w;
+                }
+                if !first_order {
+                    break;
+                }
+            }
+            if first_order {
+                if any {
+                    let r = SMatrix::<f64, N, N>::identity() + omega + omega * omega * 0.5;
+                    let vn = self.vectors * r;
+                    for p in 0..N {
+                        for q in 0..N {
+                            v[p][q] = vn[(q, p)];
+                            if p != q {
+                                d[p][q] = 0.0;
+                            }
+                        }
+                        d[p][p] += shift[p];
+                    }
+                    sweeps = 1;
+                }
+                return self.finish(v, &d, sweeps);
+            }
+        }
         for _ in 0..MAX_SWEEPS {
             let mut off = 0.0_f64;
             for (p, row) in d.iter().enumerate() {
@@ -345,6 +400,12 @@ impl<const N: usize> WarmEigen<N> {
                 }
             }
         }
+        self.finish(v, &d, sweeps)
+    }
+
+    /// Stores the basis and eigenvalues of an update (re-orthonormalising the
+    /// basis every 128 updates) and counts the update.
+    fn finish(&mut self, mut v: [[f64; N]; N], d: &[[f64; N]; N], sweeps: usize) -> bool {
         // Re-orthonormalise against drift now and then (modified Gram-Schmidt).
         if self.updates.is_multiple_of(128) {
             for j in 0..N {
