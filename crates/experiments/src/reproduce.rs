@@ -311,6 +311,32 @@ fn style(i: usize, dashed: bool) -> LineStyle {
     }
 }
 
+/// The logged end-effector position, one series per axis, m.
+fn positions(log: &Log) -> Result<Vec<Vec<f64>>, String> {
+    AXES.iter()
+        .map(|a| col(log, &format!("x_{a}[m]")))
+        .collect()
+}
+
+/// Cartesian mode damping ratios on the rigid reduced and on the flexible
+/// plant, at `q0`.
+fn mode_ratios_both(
+    robot: &impedance_sim::Robot<7>,
+    cfg: &ControllerConfig,
+    q0: &SVector<f64, 7>,
+) -> Result<(Vec<ModeRatio>, Vec<ModeRatio>), String> {
+    Ok((
+        cartesian_mode_ratios(&robot.model, &robot.params, cfg, q0, Plant::RigidReduced)?,
+        cartesian_mode_ratios(
+            &robot.model,
+            &robot.params,
+            cfg,
+            q0,
+            Plant::FlexibleWithTorqueLoop,
+        )?,
+    ))
+}
+
 /// Translational error norm, m, per row.
 fn error_norm(log: &Log) -> Result<Vec<f64>, String> {
     let (ex, ey, ez) = (
@@ -477,11 +503,7 @@ fn damping_metrics(
     };
     let log = &r.log;
     let t = col(log, "t[s]").map_err(err)?;
-    let pos: Vec<Vec<f64>> = AXES
-        .iter()
-        .map(|a| col(log, &format!("x_{a}[m]")))
-        .collect::<Result<_, _>>()
-        .map_err(err)?;
+    let pos = positions(log).map_err(err)?;
     let cfg = controller_config(&r.spec.scenario).map_err(err)?;
     let settings = cfg.settings::<7>().map_err(|e| err(e.to_string()))?;
     let mut rows = Vec::new();
@@ -576,17 +598,7 @@ fn eigen_entries(opts: &Options) -> Result<Vec<EigenEntry>, ReproduceError> {
             let mut cfg = cfg0.clone();
             cfg.damping.design = *d;
             cfg.damping.xi = impedance_control::config::ScalarOrVector::Vector(xi.to_vec());
-            let rigid =
-                cartesian_mode_ratios(&robot.model, &robot.params, &cfg, &q0, Plant::RigidReduced)
-                    .map_err(err)?;
-            let flex = cartesian_mode_ratios(
-                &robot.model,
-                &robot.params,
-                &cfg,
-                &q0,
-                Plant::FlexibleWithTorqueLoop,
-            )
-            .map_err(err)?;
+            let (rigid, flex) = mode_ratios_both(&robot, &cfg, &q0).map_err(err)?;
             Ok(EigenEntry {
                 design: d.name().to_string(),
                 xi_requested: *xi,
@@ -767,24 +779,10 @@ pub fn sweep_stiffness(
                 message: m,
             };
             let t = col(&r.log, "t[s]").map_err(err)?;
-            let pos: Vec<Vec<f64>> = AXES
-                .iter()
-                .map(|a| col(&r.log, &format!("x_{a}[m]")))
-                .collect::<Result<_, _>>()
-                .map_err(err)?;
+            let pos = positions(&r.log).map_err(err)?;
             let cfg = controller_config(&r.spec.scenario).map_err(err)?;
             let settings = cfg.settings::<7>().map_err(|e| err(e.to_string()))?;
-            let rigid =
-                cartesian_mode_ratios(&robot.model, &robot.params, &cfg, &q0, Plant::RigidReduced)
-                    .map_err(err)?;
-            let flex = cartesian_mode_ratios(
-                &robot.model,
-                &robot.params,
-                &cfg,
-                &q0,
-                Plant::FlexibleWithTorqueLoop,
-            )
-            .map_err(err)?;
+            let (rigid, flex) = mode_ratios_both(&robot, &cfg, &q0).map_err(err)?;
             let mut out = Vec::new();
             for (axis, t0, t1, step) in step_schedule(&r.spec.scenario) {
                 let others = [&pos[(axis + 1) % 3][..], &pos[(axis + 2) % 3][..]];
