@@ -116,9 +116,23 @@ pub fn ee_jacobian<'a, const N: usize>(
 }
 
 pub(crate) fn fill_ee_jacobian<const N: usize>(model: &Model<N>, data: &mut Data<N>) {
-    let mut j = SMatrix::<f64, 6, N>::zeros();
-    frame_jacobian(model, data, model.ee, &mut j);
-    data.j = j;
+    // As frame_jacobian, written straight into data.j.
+    let last = model.frames[model.ee].body.map_or(0, |b| b + 1);
+    let p = data.o_m_ee.trans;
+    for i in 0..N {
+        if i < last {
+            let s = &data.s[i];
+            let lin = s.lin + s.ang.cross(&p);
+            data.j[(0, i)] = lin.x;
+            data.j[(1, i)] = lin.y;
+            data.j[(2, i)] = lin.z;
+            data.j[(3, i)] = s.ang.x;
+            data.j[(4, i)] = s.ang.y;
+            data.j[(5, i)] = s.ang.z;
+        } else {
+            data.j.column_mut(i).fill(0.0);
+        }
+    }
 }
 
 /// Classical acceleration of the ee origin with `q̈ = 0`, from `data.v`,
