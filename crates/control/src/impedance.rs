@@ -894,11 +894,6 @@ impl<const N: usize> ImpedanceController<N> {
         -(self.terms.lambda * dli * self.terms.lambda)
     }
 
-    /// The stiffness square root in use.
-    pub fn stiffness_sqrt(&self) -> &Matrix6<f64> {
-        &self.k_sqrt
-    }
-
     /// Jacobi sweeps of the last double-diagonalization update.
     pub fn modes_sweeps(&self) -> usize {
         self.damping.modes.sweeps
@@ -909,19 +904,4 @@ impl<const N: usize> ImpedanceController<N> {
     pub fn modes(&self) -> (&Matrix6<f64>, &[usize; 6]) {
         (&self.damping.modes.vectors, &self.damping.mode_axis)
     }
-}
-
-/// `[linear; angular]` parts of a 6-vector.
-pub fn split(v: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    (
-        Vector3::new(v[0], v[1], v[2]),
-        Vector3::new(v[3], v[4], v[5]),
-    )
-}
-
-/// A diagonal 6×6 stiffness from translational and rotational values.
-pub fn diagonal_stiffness(trans: [f64; 3], rot: [f64; 3]) -> Matrix6<f64> {
-    Matrix6::from_diagonal(&Vector6::new(
-        trans[0], trans[1], trans[2], rot[0], rot[1], rot[2],
-    ))
 }

@@ -541,19 +541,6 @@ impl<const N: usize> WarmSvd<N> {
         }
         out
     }
-
-    /// `N1 = I − Σ_{σ_k > tol} u_k u_kᵀ` as a matrix.
-    pub fn n1(&self, rank_tol: f64) -> SMatrix<f64, N, N> {
-        let tol = rank_tol * self.sigma_max();
-        let mut out = SMatrix::<f64, N, N>::identity();
-        for k in 0..6 {
-            if self.sigma[k] > tol {
-                let uk = self.u.column(k);
-                out -= uk * uk.transpose();
-            }
-        }
-        (out + out.transpose()) * 0.5
-    }
 }
 
 #[cfg(test)]

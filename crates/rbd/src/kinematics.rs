@@ -91,15 +91,28 @@ pub fn frame_jacobian<const N: usize>(
     frame: FrameId,
     out: &mut SMatrix<f64, 6, N>,
 ) {
-    let f = &model.frames[frame];
+    let last = model.frames[frame].body.map_or(0, |b| b + 1);
     let p = frame_placement_from_bodies(model, data, frame).trans;
-    let last = f.body.map_or(0, |b| b + 1);
-    out.fill(0.0);
-    for i in 0..last {
-        let s = &data.s[i];
-        let lin = s.lin + s.ang.cross(&p);
-        out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
-        out.fixed_view_mut::<3, 1>(3, i).copy_from(&s.ang);
+    jacobian_columns(&data.s, &p, last, out);
+}
+
+/// Columns `[S_lin + S_ang × p; S_ang]` of the joints `0..last` (the others
+/// zero): the LOCAL_WORLD_ALIGNED Jacobian of the point `p` of body `last − 1`.
+#[inline]
+fn jacobian_columns<const N: usize>(
+    s: &[Motion; N],
+    p: &Vector3<f64>,
+    last: usize,
+    out: &mut SMatrix<f64, 6, N>,
+) {
+    for (i, si) in s.iter().enumerate() {
+        if i < last {
+            let lin = si.lin + si.ang.cross(p);
+            out.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+            out.fixed_view_mut::<3, 1>(3, i).copy_from(&si.ang);
+        } else {
+            out.column_mut(i).fill(0.0);
+        }
     }
 }
 
@@ -116,23 +129,9 @@ pub fn ee_jacobian<'a, const N: usize>(
 }
 
 pub(crate) fn fill_ee_jacobian<const N: usize>(model: &Model<N>, data: &mut Data<N>) {
-    // As frame_jacobian, written straight into data.j.
     let last = model.frames[model.ee].body.map_or(0, |b| b + 1);
     let p = data.o_m_ee.trans;
-    for i in 0..N {
-        if i < last {
-            let s = &data.s[i];
-            let lin = s.lin + s.ang.cross(&p);
-            data.j[(0, i)] = lin.x;
-            data.j[(1, i)] = lin.y;
-            data.j[(2, i)] = lin.z;
-            data.j[(3, i)] = s.ang.x;
-            data.j[(4, i)] = s.ang.y;
-            data.j[(5, i)] = s.ang.z;
-        } else {
-            data.j.column_mut(i).fill(0.0);
-        }
-    }
+    jacobian_columns(&data.s, &p, last, &mut data.j);
 }
 
 /// Classical acceleration of the ee origin with `q̈ = 0`, from `data.v`,
