@@ -31,7 +31,7 @@ use impedance_rbd::{all_terms_with_coriolis, gravity, Data, Model, Placement};
 
 use crate::config::{CartesianLaw, ConfigError, ControllerConfig, Projection, Settings};
 use crate::damping::{DampingDesign, DampingState, DesignInput};
-use crate::linalg::{Cholesky, SmallestEigen, WarmEigen, WarmSvd};
+use crate::linalg::{gram, Cholesky, SmallestEigen, WarmEigen, WarmSvd};
 
 /// Rank threshold of `J` for N1 (relative to `σ_max`).
 const RANK_TOL: f64 = 1e-10;
@@ -182,8 +182,8 @@ pub struct CycleTerms<const N: usize> {
     pub lambda_inv: Matrix6<f64>,
     /// `Λ^½`.
     pub lambda_sqrt: Matrix6<f64>,
-    /// `Y = M̄⁻¹ Jᵀ`.
-    pub y: SMatrix<f64, N, 6>,
+    /// `Yᵀ = J M̄⁻¹` (6×N; `Y = M̄⁻¹ Jᵀ`).
+    pub y_t: SMatrix<f64, 6, N>,
     /// `D_d`.
     pub d: Matrix6<f64>,
     /// `C̄ ṽ = ½ Λ̇ ṽ` (passive law).
@@ -327,7 +327,7 @@ impl<const N: usize> ImpedanceController<N> {
                 lambda: Matrix6::zeros(),
                 lambda_inv: Matrix6::zeros(),
                 lambda_sqrt: Matrix6::zeros(),
-                y: SMatrix::zeros(),
+                y_t: SMatrix::zeros(),
                 d: Matrix6::zeros(),
                 cbar_v: Vector6::zeros(),
                 e: Vector6::zeros(),
@@ -616,32 +616,32 @@ impl<const N: usize> ImpedanceController<N> {
     /// SVD of `J` (with its rank decision) near them.
     fn n1_times(&self, x: &SVector<f64, N>, j: &SMatrix<f64, 6, N>) -> SVector<f64, N> {
         match (&self.jjt_chol, self.use_svd) {
-            (Some(ch), false) => x - j.transpose() * ch.solve_vec(&(j * x)),
+            (Some(ch), false) => x - j.tr_mul(&ch.solve_vec(&(j * x))),
             _ => self.svd.project_n1(x, RANK_TOL),
         }
     }
 
-    /// `N1` applied to three vectors with one factorisation solve.
+    /// `N1` applied to three vectors with one factorisation solve, as the
+    /// columns of the result.
     fn n1_times3(
         &self,
         a: &SVector<f64, N>,
         b: &SVector<f64, N>,
         c: &SVector<f64, N>,
         j: &SMatrix<f64, 6, N>,
-    ) -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>) {
+    ) -> SMatrix<f64, N, 3> {
         match (&self.jjt_chol, self.use_svd) {
             (Some(ch), false) => {
                 let x = SMatrix::<f64, N, 3>::from_columns(&[*a, *b, *c]);
                 let mut y = j * x;
                 ch.solve_in_place(&mut y);
-                let p = x - j.transpose() * y;
-                (p.column(0).into(), p.column(1).into(), p.column(2).into())
+                x - j.tr_mul(&y)
             }
-            _ => (
+            _ => SMatrix::<f64, N, 3>::from_columns(&[
                 self.svd.project_n1(a, RANK_TOL),
                 self.svd.project_n1(b, RANK_TOL),
                 self.svd.project_n1(c, RANK_TOL),
-            ),
+            ]),
         }
     }
 
@@ -657,8 +657,8 @@ impl<const N: usize> ImpedanceController<N> {
             Projection::N1 => self.n1_times(tau_n, j),
             Projection::N2 => self.terms.m_bar * self.n1_times(tau_n, j),
             Projection::N3 => {
-                let ytau = self.terms.y.transpose() * tau_n;
-                tau_n - j.transpose() * (self.terms.lambda * ytau)
+                let ytau = self.terms.y_t * tau_n;
+                tau_n - j.tr_mul(&(self.terms.lambda * ytau))
             }
         }
     }
@@ -666,23 +666,25 @@ impl<const N: usize> ImpedanceController<N> {
     fn cycle(&mut self, input: &Input<N>, out: &mut Output<N>) -> bool {
         let (q, qd) = (&input.q, &input.qd);
         all_terms_with_coriolis(&self.model, &mut self.data, q, qd);
-        let j = self.data.j;
-        // Reduced inertia and Λ.
-        let mut m_bar = self.data.m;
+        let j = &self.data.j;
+        let t = &mut self.terms;
+        // Reduced inertia M̄ = L Lᵀ; with W = J L⁻ᵀ, Λ⁻¹ = W Wᵀ (exactly
+        // symmetric) and Yᵀ = J M̄⁻¹ = W L⁻¹.
+        t.m_bar = self.data.m;
         for i in 0..N {
-            m_bar[(i, i)] += self.b_scaled[i];
+            t.m_bar[(i, i)] += self.b_scaled[i];
         }
-        let Some(chol) = Cholesky::new(&m_bar) else {
+        let Some(chol) = Cholesky::new(&t.m_bar) else {
             return false;
         };
-        let mut y = j.transpose();
-        chol.solve_in_place(&mut y);
-        let li = j * y;
-        let lambda_inv_raw = (li + li.transpose()) * 0.5;
+        t.y_t = *j;
+        chol.forward_rows(&mut t.y_t);
+        let lambda_inv_raw = gram(&t.y_t);
+        chol.backward_rows(&mut t.y_t);
         // σ_min(J) from J Jᵀ (warm inverse iteration): the singularity
         // measure. The SVD of J is computed only near singularities, where
         // N1 needs its rank decision.
-        let jjt = j * j.transpose();
+        let jjt = gram(j);
         self.jjt_chol = Cholesky::new(&jjt);
         let sigma_min = match &self.jjt_chol {
             Some(ch) => {
@@ -692,64 +694,55 @@ impl<const N: usize> ImpedanceController<N> {
             None => 0.0,
         };
         self.use_svd = sigma_min < 2.0 * self.settings.singularity_sigma || self.jjt_chol.is_none();
-        if self.use_svd && !self.svd.update(&j) {
+        if self.use_svd && !self.svd.update(j) {
             return false;
         }
         let s0 = self.settings.singularity_sigma;
         let regularized = sigma_min < s0;
-        let lambda_inv = if regularized {
+        t.lambda_inv = lambda_inv_raw;
+        if regularized {
             // Ridge relative to the diagonal (unit-consistent), growing
             // smoothly from 0 at σ_min = σ₀ to δ² at σ_min = 0.
             let r = sigma_min / s0;
             let delta2 = self.settings.singularity_damping * (1.0 - r * r);
-            let mut l = lambda_inv_raw;
             for k in 0..6 {
-                l[(k, k)] += delta2 * lambda_inv_raw[(k, k)];
+                t.lambda_inv[(k, k)] += delta2 * lambda_inv_raw[(k, k)];
             }
-            l
-        } else {
-            lambda_inv_raw
-        };
-        let Some(lchol) = Cholesky::new(&lambda_inv) else {
+        }
+        let Some(lchol) = Cholesky::new(&t.lambda_inv) else {
             return false;
         };
-        let lambda = lchol.inverse();
+        t.lambda = lchol.inverse();
         let design = self.settings.design;
-        let lambda_sqrt = if design == DampingDesign::Factorization {
-            if !self.lambda_eig.update(&lambda_inv) {
+        if design == DampingDesign::Factorization {
+            if !self.lambda_eig.update(&t.lambda_inv) {
                 return false;
             }
-            self.lambda_eig
-                .map(|mu| 1.0 / mu.max(f64::MIN_POSITIVE).sqrt())
-        } else {
-            self.terms.lambda_sqrt
-        };
+            t.lambda_sqrt = self
+                .lambda_eig
+                .map(|mu| 1.0 / mu.max(f64::MIN_POSITIVE).sqrt());
+        }
         let norm1 = |m: &Matrix6<f64>| {
             (0..6).fold(0.0_f64, |a, c| {
                 a.max(m.column(c).iter().map(|x| x.abs()).sum())
             })
         };
-        let cond_lambda = norm1(&lambda_inv) * norm1(&lambda);
-        self.terms.m_bar = m_bar;
-        self.terms.y = y;
-        self.terms.lambda = lambda;
-        self.terms.lambda_inv = lambda_inv;
-        self.terms.lambda_sqrt = lambda_sqrt;
+        let cond_lambda = norm1(&t.lambda_inv) * norm1(&t.lambda);
         let (x_d, v_d, a_d) = self.smooth(input);
+        let j = &self.data.j;
         // Pose error.
         let pe = self
             .settings
             .orientation
             .pose_error(&self.data.o_m_ee, &x_d);
         let e = pe.e;
-        let v = j * qd;
-        let v_err = v - v_d;
+        let v_err = j * qd - v_d;
         // Damping.
         let d = {
             let di = DesignInput {
-                lambda: &lambda,
-                lambda_sqrt: &lambda_sqrt,
-                lambda_inv: &lambda_inv,
+                lambda: &self.terms.lambda,
+                lambda_sqrt: &self.terms.lambda_sqrt,
+                lambda_inv: &self.terms.lambda_inv,
                 k: &self.k,
                 k_sqrt: &self.k_sqrt,
                 xi: &self.xi,
@@ -762,36 +755,39 @@ impl<const N: usize> ImpedanceController<N> {
                 }
             }
         };
-        let spring = pe.t_transpose_times(&(self.k * e));
-        let jdot_qd = self.data.jdot_qd;
+        let ke = self.k * e;
+        let spring = pe.t_transpose_times(&ke);
+        let t = &mut self.terms;
+        let lambda = &t.lambda;
+        let u = lambda * v_err;
+        let jdot_qd = &self.data.jdot_qd;
         let f = match self.settings.law {
             CartesianLaw::Passive => {
-                // ½ Λ̇ ṽ = −½ Λ (J̇ Y u + Yᵀ J̇ᵀ u − Yᵀ (C + Cᵀ) Y u), u = Λ ṽ.
-                let u = lambda * v_err;
-                let w = y * u;
+                // ½ Λ̇ ṽ = −½ Λ (J̇ Y u + Yᵀ (J̇ᵀ u − (C + Cᵀ) Y u)), u = Λ ṽ.
+                let w = t.y_t.tr_mul(&u);
                 let c = &self.data.c;
-                let mdot_w = c * w + c.transpose() * w;
-                let r = self.data.jdot * w + y.transpose() * (self.data.jdot.transpose() * u)
-                    - y.transpose() * mdot_w;
-                let cbar_v = -(lambda * r) * 0.5;
-                self.terms.cbar_v = cbar_v;
-                lambda * a_d - d * v_err - spring - cbar_v - lambda * jdot_qd
+                let jdot = &self.data.jdot;
+                let mdot_w = c * w + c.tr_mul(&w);
+                let r = jdot * w + t.y_t * (jdot.tr_mul(&u) - mdot_w);
+                t.cbar_v = -(lambda * r) * 0.5;
+                lambda * (a_d - jdot_qd) - d * v_err - spring - t.cbar_v
             }
             CartesianLaw::InertiaShaping => {
                 let ld_inv = self.settings.lambda_d_inv.unwrap_or_else(Matrix6::identity);
                 let l_ld = lambda * ld_inv;
-                lambda * a_d - l_ld * (d * v_err + spring)
+                lambda * (a_d - jdot_qd) - l_ld * (d * v_err + spring)
                     + (l_ld - Matrix6::identity()) * input.f_ext
-                    - lambda * jdot_qd
             }
             CartesianLaw::Basic => -spring - d * v_err,
         };
         // Null space: energy and the excitation limiter.
         let delta = q - self.settings.q_n;
         // N1 applied to (q − q_N), q̇ and the tracked null-space direction at once.
-        let (n1_delta, n1_qd, n1_dir) = self.n1_times3(&delta, qd, &self.null_dir, &j);
+        let n1x = self.n1_times3(&delta, qd, &self.null_dir, j);
+        let (n1_delta, n1_qd) = (n1x.column(0), n1x.column(1));
         let k_mean = self.k_n.sum() / N as f64;
-        let null_energy = 0.5 * n1_qd.dot(&(m_bar * n1_qd)) + 0.5 * k_mean * delta.dot(&n1_delta);
+        let null_energy =
+            0.5 * n1_qd.dot(&(self.terms.m_bar * n1_qd)) + 0.5 * k_mean * delta.dot(&n1_delta);
         let d_scale = match self.settings.nullspace_amplitude {
             Some(a) if k_mean > 0.0 => {
                 // Negative damping injects energy; past the target it turns
@@ -810,20 +806,20 @@ impl<const N: usize> ImpedanceController<N> {
         let projection = self.settings.projection;
         let tau_null = if self.blend < 1.0 {
             self.blend = (self.blend + self.settings.period / self.settings.switch_time).min(1.0);
-            let a = self.project(self.previous_projection, &tau_n, &j);
-            let b = self.project(projection, &tau_n, &j);
+            let a = self.project(self.previous_projection, &tau_n, j);
+            let b = self.project(projection, &tau_n, j);
             a * (1.0 - self.blend) + b * self.blend
         } else {
-            self.project(projection, &tau_n, &j)
+            self.project(projection, &tau_n, j)
         };
-        let mut tau = j.transpose() * (f + input.f_cmd) + self.data.nle + tau_null;
+        let mut tau = j.tr_mul(&(f + input.f_cmd)) + self.data.nle + tau_null;
         // Limits.
         let (saturated, rate_limited) = self.limit(&mut tau);
         out.tau_d = tau;
         self.tau_prev = tau;
         self.tau_prev_valid = true;
         // Diagnostics. The null-space direction follows N1 continuously.
-        let mut z = n1_dir;
+        let mut z = n1x.column(2).into_owned();
         if z.norm() < 1e-6 {
             // First cycle (or the direction left the null space): start from
             // the largest column of N1.
@@ -831,14 +827,14 @@ impl<const N: usize> ImpedanceController<N> {
             for k in 0..N {
                 let mut ek = SVector::<f64, N>::zeros();
                 ek[k] = 1.0;
-                let n = self.n1_times(&ek, &j).norm();
+                let n = self.n1_times(&ek, j).norm();
                 if n > best.0 {
                     best = (n, k);
                 }
             }
             let mut ek = SVector::<f64, N>::zeros();
             ek[best.1] = 1.0;
-            z = self.n1_times(&ek, &j);
+            z = self.n1_times(&ek, j);
         }
         let zn = z.norm();
         if zn > 0.0 {
@@ -855,7 +851,7 @@ impl<const N: usize> ImpedanceController<N> {
         self.diag.sigma_min_j = sigma_min;
         self.diag.cond_lambda = cond_lambda;
         self.diag.lambda_regularized = regularized;
-        self.diag.storage = 0.5 * v_err.dot(&(lambda * v_err)) + 0.5 * e.dot(&(self.k * e));
+        self.diag.storage = 0.5 * v_err.dot(&u) + 0.5 * e.dot(&ke);
         self.diag.position_error = Vector3::new(e[0], e[1], e[2]).norm();
         self.diag.orientation_error = pe.angle;
         self.diag.nullspace_error = delta.dot(&n1_delta).max(0.0).sqrt();
@@ -886,7 +882,7 @@ impl<const N: usize> ImpedanceController<N> {
     /// `Λ̇` at the last cycle's state (for analysis; allocates nothing but is
     /// not used in the cycle, which only needs `Λ̇ ṽ`).
     pub fn lambda_dot(&self) -> Matrix6<f64> {
-        let y = &self.terms.y;
+        let y = self.terms.y_t.transpose();
         let c = &self.data.c;
         let mdot = c + c.transpose();
         let jy = self.data.jdot * y;

@@ -76,6 +76,35 @@ impl<const N: usize> Cholesky<N> {
         }
     }
 
+    /// `Z ← Z L⁻ᵀ` for a `C×N` matrix `Z` (the first half of `Z A⁻¹`). The
+    /// work is done on whole columns of `Z`, which are contiguous, so it
+    /// vectorises across the `C` rows.
+    #[inline]
+    pub fn forward_rows<const C: usize>(&self, z: &mut SMatrix<f64, C, N>) {
+        for i in 0..N {
+            let mut acc = z.fixed_view::<C, 1>(0, i).into_owned();
+            for k in 0..i {
+                let lik = self.l[(i, k)];
+                acc -= z.fixed_view::<C, 1>(0, k) * lik;
+            }
+            z.set_column(i, &(acc * self.inv_diag[i]));
+        }
+    }
+
+    /// `Z ← Z L⁻¹` for a `C×N` matrix `Z` (the second half of `Z A⁻¹`),
+    /// column-wise like [`Cholesky::forward_rows`].
+    #[inline]
+    pub fn backward_rows<const C: usize>(&self, z: &mut SMatrix<f64, C, N>) {
+        for i in (0..N).rev() {
+            let mut acc = z.fixed_view::<C, 1>(0, i).into_owned();
+            for k in (i + 1)..N {
+                let lki = self.l[(k, i)];
+                acc -= z.fixed_view::<C, 1>(0, k) * lki;
+            }
+            z.set_column(i, &(acc * self.inv_diag[i]));
+        }
+    }
+
     /// `A⁻¹ b` for one vector.
     #[inline]
     pub fn solve_vec(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
@@ -112,6 +141,23 @@ impl<const N: usize> Cholesky<N> {
         }
         out
     }
+}
+
+/// `A Aᵀ` for an `R×C` matrix, as the sum of the outer products of its
+/// columns (contiguous, so each term vectorises); exactly symmetric.
+#[inline]
+pub fn gram<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>) -> SMatrix<f64, R, R> {
+    let mut out = SMatrix::<f64, R, R>::zeros();
+    for k in 0..C {
+        let col = a.fixed_view::<R, 1>(0, k);
+        for j in 0..R {
+            let s = col[j];
+            for i in 0..R {
+                out[(i, j)] += col[i] * s;
+            }
+        }
+    }
+    out
 }
 
 /// The smallest eigenvalue of a symmetric positive definite matrix and its
@@ -590,6 +636,25 @@ mod tests {
         let mut bad = a;
         bad[(2, 2)] = -1.0;
         assert!(Cholesky::new(&bad).is_none());
+    }
+
+    #[test]
+    fn row_solves_and_gram() {
+        let a = spd(5);
+        let ch = Cholesky::new(&a).expect("spd");
+        let z = SMatrix::<f64, 4, 6>::from_fn(|i, j| (i as f64 + 1.0) * (j as f64 - 2.5));
+        // Z L⁻ᵀ, then Z A⁻¹: against the explicit triangular and full inverses.
+        let l_inv = ch.l.try_inverse().expect("triangular");
+        let mut w = z;
+        ch.forward_rows(&mut w);
+        assert!((w - z * l_inv.transpose()).norm() < 1e-11 * z.norm());
+        // W Wᵀ = Z A⁻¹ Zᵀ, exactly symmetric.
+        let g = gram(&w);
+        assert_eq!(g, g.transpose());
+        let want = z * a.try_inverse().expect("spd") * z.transpose();
+        assert!((g - want).norm() < 1e-11 * want.norm());
+        ch.backward_rows(&mut w);
+        assert!((w * a - z).norm() < 1e-11 * z.norm());
     }
 
     #[test]
