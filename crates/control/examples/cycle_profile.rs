@@ -66,17 +66,22 @@ torque_gain = 4.0
         sweeps[ctrl.modes_sweeps().min(7)] += 1;
     }
     println!("sweeps histogram (0..7): {sweeps:?}");
+    // Passes over the 2000 inputs; the fastest pass is the figure least
+    // disturbed by other load on the machine.
     let start = Instant::now();
     let mut n = 0u64;
+    let mut best = f64::INFINITY;
     while start.elapsed().as_secs_f64() < seconds {
+        let pass = Instant::now();
         for input in &inputs {
             ctrl.update(input, &mut out);
         }
+        best = best.min(pass.elapsed().as_nanos() as f64 / inputs.len() as f64);
         n += inputs.len() as u64;
     }
     let ns = start.elapsed().as_nanos() as f64 / n as f64;
     println!(
-        "{n} cycles, {ns:.0} ns per cycle, last tau_d[0] = {:.3}",
+        "{n} cycles, {ns:.0} ns per cycle on average, {best:.0} ns in the fastest pass, last tau_d[0] = {:.3}",
         out.tau_d[0]
     );
 }

@@ -250,7 +250,10 @@ pub struct ImpedanceController<const N: usize> {
     lambda_eig: WarmEigen<6>,
     svd: WarmSvd<N>,
     jjt_min: SmallestEigen<6>,
-    jjt_chol: Option<Cholesky<6>>,
+    /// `Pᵀ = Jᵀ L⁻ᵀ` with `J Jᵀ = L Lᵀ`, so that `N1 = I − Pᵀ P`; valid
+    /// when `J Jᵀ` could be factorised.
+    n1_factor: SMatrix<f64, N, 6>,
+    n1_factor_valid: bool,
     use_svd: bool,
     null_dir: SVector<f64, N>,
     damping: DampingState,
@@ -315,7 +318,8 @@ impl<const N: usize> ImpedanceController<N> {
             lambda_eig: WarmEigen::with_tolerance(RT_EIGEN_TOL),
             svd: WarmSvd::default(),
             jjt_min: SmallestEigen::default(),
-            jjt_chol: None,
+            n1_factor: SMatrix::zeros(),
+            n1_factor_valid: false,
             use_svd: true,
             null_dir: SVector::zeros(),
             damping,
@@ -612,30 +616,27 @@ impl<const N: usize> ImpedanceController<N> {
         (self.x_f, self.v_f, self.a_f)
     }
 
-    /// `N1 x = x − J⁺J x`: from `(J Jᵀ)⁻¹` away from singularities, from the
-    /// SVD of `J` (with its rank decision) near them.
-    fn n1_times(&self, x: &SVector<f64, N>, j: &SMatrix<f64, 6, N>) -> SVector<f64, N> {
-        match (&self.jjt_chol, self.use_svd) {
-            (Some(ch), false) => x - j.tr_mul(&ch.solve_vec(&(j * x))),
+    /// `N1 x = x − J⁺J x`: as `x − Pᵀ (P x)` from the factor of `J Jᵀ` away
+    /// from singularities, from the SVD of `J` (with its rank decision) near
+    /// them.
+    fn n1_times(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
+        match (self.n1_factor_valid, self.use_svd) {
+            (true, false) => x - self.n1_factor * self.n1_factor.tr_mul(x),
             _ => self.svd.project_n1(x, RANK_TOL),
         }
     }
 
-    /// `N1` applied to three vectors with one factorisation solve, as the
-    /// columns of the result.
+    /// `N1` applied to three vectors at once, as the columns of the result.
     fn n1_times3(
         &self,
         a: &SVector<f64, N>,
         b: &SVector<f64, N>,
         c: &SVector<f64, N>,
-        j: &SMatrix<f64, 6, N>,
     ) -> SMatrix<f64, N, 3> {
-        match (&self.jjt_chol, self.use_svd) {
-            (Some(ch), false) => {
+        match (self.n1_factor_valid, self.use_svd) {
+            (true, false) => {
                 let x = SMatrix::<f64, N, 3>::from_columns(&[*a, *b, *c]);
-                let mut y = j * x;
-                ch.solve_in_place(&mut y);
-                x - j.tr_mul(&y)
+                x - self.n1_factor * self.n1_factor.tr_mul(&x)
             }
             _ => SMatrix::<f64, N, 3>::from_columns(&[
                 self.svd.project_n1(a, RANK_TOL),
@@ -654,8 +655,8 @@ impl<const N: usize> ImpedanceController<N> {
     ) -> SVector<f64, N> {
         match projection {
             Projection::None => SVector::zeros(),
-            Projection::N1 => self.n1_times(tau_n, j),
-            Projection::N2 => self.terms.m_bar * self.n1_times(tau_n, j),
+            Projection::N1 => self.n1_times(tau_n),
+            Projection::N2 => self.terms.m_bar * self.n1_times(tau_n),
             Projection::N3 => {
                 let ytau = self.terms.y_t * tau_n;
                 tau_n - j.tr_mul(&(self.terms.lambda * ytau))
@@ -668,8 +669,12 @@ impl<const N: usize> ImpedanceController<N> {
         all_terms_with_coriolis(&self.model, &mut self.data, q, qd);
         let j = &self.data.j;
         let t = &mut self.terms;
-        // Reduced inertia M̄ = L Lᵀ; with W = J L⁻ᵀ, Λ⁻¹ = W Wᵀ (exactly
-        // symmetric) and Yᵀ = J M̄⁻¹ = W L⁻¹.
+        // Two independent factorisations, side by side so that their
+        // dependency chains overlap: J Jᵀ (σ_min(J), N1) and M̄ = L Lᵀ.
+        let jjt = gram(j);
+        let jjt_chol = Cholesky::new(&jjt);
+        // Reduced inertia M̄; with W = J L⁻ᵀ, Λ⁻¹ = W Wᵀ (exactly symmetric)
+        // and Yᵀ = J M̄⁻¹ = W L⁻¹.
         t.m_bar = self.data.m;
         for i in 0..N {
             t.m_bar[(i, i)] += self.b_scaled[i];
@@ -684,16 +689,17 @@ impl<const N: usize> ImpedanceController<N> {
         // σ_min(J) from J Jᵀ (warm inverse iteration): the singularity
         // measure. The SVD of J is computed only near singularities, where
         // N1 needs its rank decision.
-        let jjt = gram(j);
-        self.jjt_chol = Cholesky::new(&jjt);
-        let sigma_min = match &self.jjt_chol {
+        self.n1_factor_valid = jjt_chol.is_some();
+        let sigma_min = match &jjt_chol {
             Some(ch) => {
                 self.jjt_min.update(&jjt, ch);
+                self.n1_factor = j.transpose();
+                ch.forward_rows(&mut self.n1_factor);
                 self.jjt_min.value.max(0.0).sqrt()
             }
             None => 0.0,
         };
-        self.use_svd = sigma_min < 2.0 * self.settings.singularity_sigma || self.jjt_chol.is_none();
+        self.use_svd = sigma_min < 2.0 * self.settings.singularity_sigma || jjt_chol.is_none();
         if self.use_svd && !self.svd.update(j) {
             return false;
         }
@@ -783,7 +789,7 @@ impl<const N: usize> ImpedanceController<N> {
         // Null space: energy and the excitation limiter.
         let delta = q - self.settings.q_n;
         // N1 applied to (q − q_N), q̇ and the tracked null-space direction at once.
-        let n1x = self.n1_times3(&delta, qd, &self.null_dir, j);
+        let n1x = self.n1_times3(&delta, qd, &self.null_dir);
         let (n1_delta, n1_qd) = (n1x.column(0), n1x.column(1));
         let k_mean = self.k_n.sum() / N as f64;
         let null_energy =
@@ -827,14 +833,14 @@ impl<const N: usize> ImpedanceController<N> {
             for k in 0..N {
                 let mut ek = SVector::<f64, N>::zeros();
                 ek[k] = 1.0;
-                let n = self.n1_times(&ek, j).norm();
+                let n = self.n1_times(&ek).norm();
                 if n > best.0 {
                     best = (n, k);
                 }
             }
             let mut ek = SVector::<f64, N>::zeros();
             ek[best.1] = 1.0;
-            z = self.n1_times(&ek, j);
+            z = self.n1_times(&ek);
         }
         let zn = z.norm();
         if zn > 0.0 {

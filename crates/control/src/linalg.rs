@@ -18,26 +18,39 @@ impl<const N: usize> Cholesky<N> {
     /// Factorises `a`; `None` if a pivot is not positive and finite.
     #[inline]
     pub fn new(a: &SMatrix<f64, N, N>) -> Option<Self> {
-        let mut l = SMatrix::<f64, N, N>::zeros();
-        let mut inv_diag = SVector::<f64, N>::zeros();
+        // A = U D Uᵀ first (U unit lower, `c` = U D below the diagonal): its
+        // chain from pivot to pivot holds one division and no square root.
+        // The roots L = U D^½ are then independent of one another.
+        let mut u = SMatrix::<f64, N, N>::zeros();
+        let mut c = SMatrix::<f64, N, N>::zeros();
+        let mut d = SVector::<f64, N>::zeros();
         for j in 0..N {
-            let mut d = a[(j, j)];
+            let mut dj = a[(j, j)];
             for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
+                dj -= c[(j, k)] * u[(j, k)];
             }
-            if !(d > 0.0 && d.is_finite()) {
+            if !(dj > 0.0 && dj.is_finite()) {
                 return None;
             }
-            let djj = d.sqrt();
-            l[(j, j)] = djj;
-            let inv = 1.0 / djj;
-            inv_diag[j] = inv;
+            d[j] = dj;
+            let inv = 1.0 / dj;
             for i in (j + 1)..N {
                 let mut s = a[(i, j)];
                 for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
+                    s -= c[(i, k)] * u[(j, k)];
                 }
-                l[(i, j)] = s * inv;
+                c[(i, j)] = s;
+                u[(i, j)] = s * inv;
+            }
+        }
+        let mut l = SMatrix::<f64, N, N>::zeros();
+        let mut inv_diag = SVector::<f64, N>::zeros();
+        for j in 0..N {
+            let r = d[j].sqrt();
+            l[(j, j)] = r;
+            inv_diag[j] = 1.0 / r;
+            for i in (j + 1)..N {
+                l[(i, j)] = u[(i, j)] * r;
             }
         }
         Some(Self { l, inv_diag })
