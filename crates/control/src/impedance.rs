@@ -36,12 +36,12 @@ use crate::linalg::{gram, Cholesky, SmallestEigen, WarmEigen, WarmSvd};
 /// Rank threshold of `J` for N1 (relative to `σ_max`).
 const RANK_TOL: f64 = 1e-10;
 
-/// Relative off-diagonal tolerance of the warm-started eigensolvers in the
-/// cycle: the decompositions diagonalise the current matrix to this
-/// accuracy (a first-order step, or one Jacobi sweep, per cycle at 1 kHz),
-/// so the damping is the exact design for an inertia within 1e-4 of `Λ`,
-/// far below anything the closed loop feels. A cold start converges to
-/// round-off.
+/// Tolerance of the warm-started eigensolvers in the cycle: the tracked
+/// eigenvectors are within about 1e-4 rad of the exact ones in every plane
+/// (usually after one first-order step per cycle at 1 kHz, else after
+/// Jacobi sweeps), so the damping differs from the exact design by about
+/// 1e-4 relative, far below anything the closed loop feels. A cold start
+/// converges to round-off.
 pub const RT_EIGEN_TOL: f64 = 1e-4;
 
 /// What the controller reads every cycle.

@@ -232,7 +232,10 @@ pub struct WarmEigen<const N: usize> {
     pub values: SVector<f64, N>,
     /// Sweeps used by the last update (for diagnostics and benchmarks).
     pub sweeps: usize,
-    /// Stop when every off-diagonal entry is below `tolerance · max|A|`.
+    /// Stop when every off-diagonal entry `a_pq` of `Vᵀ A V` is below
+    /// `tolerance · |a_qq − a_pp|`, i.e. when no eigenvector is off by more
+    /// than about `tolerance` rad in any plane (or below `1e-15 · max|A|`,
+    /// which covers exact zeros and equal eigenvalues).
     pub tolerance: f64,
     updates: u32,
 }
@@ -267,6 +270,18 @@ fn jacobi_rotation(app: f64, aqq: f64, apq: f64) -> (f64, f64) {
         let theta = gap / (2.0 * apq);
         let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
         (t, 1.0 / (t * t + 1.0).sqrt())
+    }
+}
+
+/// Columns `p < q` of `v` (stored as `v[column][row]`) rotated in their
+/// plane: `(v_p, v_q) ← (c v_p − s v_q, s v_p + c v_q)`.
+#[inline]
+fn rotate_columns<const N: usize>(v: &mut [[f64; N]; N], p: usize, q: usize, c: f64, s: f64) {
+    let (lo, hi) = v.split_at_mut(q);
+    for (x, y) in lo[p].iter_mut().zip(hi[0].iter_mut()) {
+        let (xp, xq) = (*x, *y);
+        *x = c * xp - s * xq;
+        *y = s * xp + c * xq;
     }
 }
 
@@ -306,7 +321,7 @@ impl<const N: usize> WarmEigen<N> {
         };
     }
 
-    /// A solver that stops at `tolerance` (relative off-diagonal size).
+    /// A solver that stops at `tolerance` (the largest rotation left, rad).
     pub fn with_tolerance(tolerance: f64) -> Self {
         Self {
             tolerance,
@@ -321,15 +336,21 @@ impl<const N: usize> WarmEigen<N> {
         if a.iter().any(|x| !x.is_finite()) {
             return false;
         }
-        // d = Vᵀ A V (by nalgebra's small products), then plain arrays for
+        // d = Vᵀ A V (upper triangle from A V, mirrored), as plain arrays for
         // the rotations: d symmetric with both triangles, v[col][row] = V.
-        let dm = self.vectors.transpose() * (a * self.vectors);
+        let av = a * self.vectors;
         let mut d = [[0.0_f64; N]; N];
         let mut v = [[0.0_f64; N]; N];
         for p in 0..N {
-            for q in 0..N {
-                d[p][q] = 0.5 * (dm[(p, q)] + dm[(q, p)]);
-                v[p][q] = self.vectors[(q, p)];
+            let vp = self.vectors.fixed_view::<N, 1>(0, p);
+            #[allow(clippy::needless_range_loop)] // both triangles of d at once
+            for q in p..N {
+                let x = vp.dot(&av.fixed_view::<N, 1>(0, q));
+                d[p][q] = x;
+                d[q][p] = x;
+            }
+            for (x, y) in v[p].iter_mut().zip(vp.iter()) {
+                *x = *y;
             }
         }
         // Scale: the largest diagonal entry in absolute value (for a positive
@@ -342,57 +363,67 @@ impl<const N: usize> WarmEigen<N> {
             1e-15
         } else {
             self.tolerance
-        } * scale;
+        };
+        let floor = 1e-15 * scale;
+        let converged =
+            |app: f64, aqq: f64, apq: f64| apq.abs() <= floor.max(tol * (aqq - app).abs());
         let mut sweeps = 0;
         // Warm case: every off-diagonal entry small against its diagonal
-        // gap. Then one first-order step does the work of a sweep: with
-        // Ω_pq = d_pq / (d_qq − d_pp) (antisymmetric), V ← V (I + Ω + ½Ω²)
-        // leaves off-diagonal terms of second order, and the diagonal gains
-        // the second-order eigenvalue shifts Σ_q d_pq² / (d_pp − d_qq).
+        // gap. Then one pass of small rotations does the work of a sweep:
+        // with r_pq = d_pq / (d_qq − d_pp), the rotation of each plane by
+        // r_pq (its own Jacobi rotation, from the series of
+        // [`jacobi_rotation`]) leaves off-diagonal terms of second order,
+        // and the diagonal gains the second-order eigenvalue shifts
+        // Σ_q d_pq² / (d_pp − d_qq). The rotations keep V orthonormal.
         if self.updates > 0 {
             let mut first_order = true;
             let mut any = false;
-            let mut omega = SMatrix::<f64, N, N>::zeros();
+            let mut ratio = [[0.0_f64; N]; N];
             let mut shift = [0.0_f64; N];
-            for p in 0..N {
+            'pairs: for p in 0..N {
                 for q in (p + 1)..N {
                     let apq = d[p][q];
-                    if apq.abs() <= tol {
+                    if converged(d[p][p], d[q][q], apq) {
                         continue;
                     }
                     let gap = d[q][q] - d[p][p];
                     if gap.abs() <= 1e3 * apq.abs() {
                         first_order = false;
-                        break;
+                        break 'pairs;
                     }
                     any = true;
                     let w = apq / gap;
-                    // The step leaves off-diagonal terms of order d_pq Ω_pq.
-                    if (apq * w).abs() * N as f64 > tol {
+                    // The step leaves angles of order r_pq².
+                    if w * w > tol {
                         first_order = false;
-                        break;
+                        break 'pairs;
                     }
-                    omega[(p, q)] = w;
-                    omega[(q, p)] = -w;
+                    ratio[p][q] = w;
                     shift[p] -= apq * w;
                     shift[q] += apq * w;
-                }
-                if !first_order {
-                    break;
                 }
             }
             if first_order {
                 if any {
-                    let r = SMatrix::<f64, N, N>::identity() + omega + omega * omega * 0.5;
-                    let vn = self.vectors * r;
-                    for p in 0..N {
-                        for q in 0..N {
-                            v[p][q] = vn[(q, p)];
+                    for (p, row) in ratio.iter().enumerate() {
+                        for (q, &r) in row.iter().enumerate().skip(p + 1) {
+                            if r == 0.0 {
+                                continue;
+                            }
+                            let r2 = r * r;
+                            let t = r * (1.0 - r2 * (1.0 - 2.0 * r2));
+                            let t2 = t * t;
+                            let c = 1.0 - t2 * (0.5 - 0.375 * t2);
+                            rotate_columns(&mut v, p, q, c, t * c);
+                        }
+                    }
+                    for (p, row) in d.iter_mut().enumerate() {
+                        for (q, x) in row.iter_mut().enumerate() {
                             if p != q {
-                                d[p][q] = 0.0;
+                                *x = 0.0;
                             }
                         }
-                        d[p][p] += shift[p];
+                        row[p] += shift[p];
                     }
                     sweeps = 1;
                 }
@@ -400,13 +431,8 @@ impl<const N: usize> WarmEigen<N> {
             }
         }
         for _ in 0..MAX_SWEEPS {
-            let mut off = 0.0_f64;
-            for (p, row) in d.iter().enumerate() {
-                for x in &row[(p + 1)..] {
-                    off = off.max(x.abs());
-                }
-            }
-            if off <= tol {
+            let done = (0..N).all(|p| ((p + 1)..N).all(|q| converged(d[p][p], d[q][q], d[p][q])));
+            if done {
                 break;
             }
             sweeps += 1;
@@ -420,7 +446,7 @@ impl<const N: usize> WarmEigen<N> {
                         continue;
                     };
                     let apq = d[p][q];
-                    if apq.abs() <= tol || n_par >= params.len() {
+                    if converged(d[p][p], d[q][q], apq) || n_par >= params.len() {
                         continue;
                     }
                     let (t, c) = jacobi_rotation(d[p][p], d[q][q], apq);
@@ -448,14 +474,7 @@ impl<const N: usize> WarmEigen<N> {
                     d[q][q] += t * apq;
                     d[p][q] = 0.0;
                     d[q][p] = 0.0;
-                    // p < q, so column p is in the first half.
-                    let (lo, hi) = v.split_at_mut(q);
-                    let (vp, vq) = (&mut lo[p], &mut hi[0]);
-                    for (x, y) in vp.iter_mut().zip(vq.iter_mut()) {
-                        let (xp, xq) = (*x, *y);
-                        *x = c * xp - s * xq;
-                        *y = s * xp + c * xq;
-                    }
+                    rotate_columns(&mut v, p, q, c, s);
                 }
             }
         }

@@ -884,3 +884,85 @@ fn the_controller_applies_the_designs() {
         assert!(w < 1e-9, "{}", sci(&worst));
     }
 }
+
+/// In a running controller the double-diagonalization design follows Λ(q)
+/// with warm-started decompositions (first-order steps at the real-time
+/// tolerance). Along a 1 kHz trajectory of the LWR arm (3 s, every joint
+/// swinging by 0.3 rad) the damping ratios of (22) built from the
+/// controller's own Λ and D stay the requested per-axis ξ at every cycle,
+/// whichever mode carries which ξ, and D stays close to the design from
+/// the same modes converged to round-off.
+#[test]
+fn the_tracked_double_diagonalization_stays_exact_along_a_trajectory() {
+    let model = lwr();
+    let xi = PAPER_XI;
+    let toml = base_toml("").replace("xi = 0.7", &format!("xi = {xi:?}"));
+    let mut ctrl = ImpedanceController::new(&model, &config(&toml)).expect("config");
+    let k = diag(TABLE_II);
+    let centre = SVector::<f64, 7>::from_column_slice(&[0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]);
+    let want = doubled(&xi);
+    let (mut worst_ratio, mut worst_d, mut first_order) = (0.0_f64, 0.0_f64, 0usize);
+    for step_k in 0..3000 {
+        let t = step_k as f64 * 1e-3;
+        let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
+        let q = SVector::<f64, 7>::from_fn(|i, _| centre[i] + 0.3 * (w(i) * t + i as f64).sin());
+        let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
+        let out = step(&mut ctrl, &q, &qd, &ee_pose(&model, &q));
+        assert!(!out.diagnostics.fallback && !out.diagnostics.lambda_regularized);
+        first_order += usize::from(ctrl.modes_sweeps() == 1);
+        if step_k % 10 != 0 {
+            continue;
+        }
+        let terms = ctrl.terms();
+        let ratios = damping_ratios(&error_dynamics_eigenvalues_balanced(
+            &terms.lambda,
+            &terms.d,
+            &k,
+        ));
+        worst_ratio = worst_ratio.max(max_diff(&ratios, &want));
+        // Against the converged design of the same Λ: the tracked basis
+        // refined by Jacobi sweeps to round-off, each mode keeping its ξ.
+        let (w_modes, axis) = ctrl.modes();
+        let mut converged = WarmEigen::<6>::default();
+        converged.vectors = *w_modes;
+        let k1 = diag(TABLE_II.map(f64::sqrt));
+        assert!(converged.update(&(k1 * terms.lambda_inv * k1)));
+        let xi_mode = Vector6::from_fn(|c, _| xi[axis[c]]);
+        let d_exact = double_diagonalization(&k1, &converged, &xi_mode).expect("SPD");
+        worst_d = worst_d.max(rel(&terms.d, &d_exact));
+    }
+    eprintln!(
+        "tracked double diagonalization: worst |ξ − ξ_d| {worst_ratio:.1e}, worst relative D error \
+         {worst_d:.1e}, first-order steps in {first_order} of 3000 cycles"
+    );
+    assert!(first_order > 2500, "{first_order}");
+    assert!(worst_ratio < 1e-5, "{worst_ratio:e}");
+    assert!(worst_d < 5e-4, "{worst_d:e}");
+}
+
+/// The factorization design tracks `Λ^½` the same way: along the trajectory
+/// of the test above, `(Λ^½)² = Λ` to a few times the solver tolerance
+/// (1e-4) at every cycle.
+#[test]
+fn the_tracked_square_root_of_lambda_stays_accurate_along_a_trajectory() {
+    let model = lwr();
+    let toml = base_toml("").replace(
+        "design = \"double_diagonalization\"",
+        "design = \"factorization\"",
+    );
+    let mut ctrl = ImpedanceController::new(&model, &config(&toml)).expect("config");
+    let centre = SVector::<f64, 7>::from_column_slice(&[0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]);
+    let mut worst = 0.0_f64;
+    for step_k in 0..3000 {
+        let t = step_k as f64 * 1e-3;
+        let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
+        let q = SVector::<f64, 7>::from_fn(|i, _| centre[i] + 0.3 * (w(i) * t + i as f64).sin());
+        let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
+        let out = step(&mut ctrl, &q, &qd, &ee_pose(&model, &q));
+        assert!(!out.diagnostics.fallback);
+        let terms = ctrl.terms();
+        worst = worst.max(rel(&(terms.lambda_sqrt * terms.lambda_sqrt), &terms.lambda));
+    }
+    eprintln!("tracked Λ^½: worst relative error of its square {worst:.1e}");
+    assert!(worst < 5e-4, "{worst:e}");
+}
