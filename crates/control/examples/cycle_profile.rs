@@ -61,11 +61,16 @@ torque_gain = 4.0
         .collect();
     let mut out = Output::default();
     let mut sweeps = [0usize; 8];
+    let mut first_order = 0;
     for input in &inputs {
         ctrl.update(input, &mut out);
         sweeps[ctrl.modes_sweeps().min(7)] += 1;
+        first_order += usize::from(ctrl.modes_first_order());
     }
-    println!("sweeps histogram (0..7): {sweeps:?}");
+    println!(
+        "sweeps histogram (0..7): {sweeps:?}, first-order steps: {first_order} of {}",
+        inputs.len()
+    );
     // Passes over the 2000 inputs; the fastest pass is the figure least
     // disturbed by other load on the machine.
     let start = Instant::now();

@@ -901,6 +901,12 @@ impl<const N: usize> ImpedanceController<N> {
         self.damping.modes.sweeps
     }
 
+    /// Whether the last double-diagonalization update was a single
+    /// first-order step.
+    pub fn modes_first_order(&self) -> bool {
+        self.damping.modes.first_order
+    }
+
     /// Mode directions (columns of `W`) and the axis each mode's ξ comes
     /// from, for the double-diagonalization design.
     pub fn modes(&self) -> (&Matrix6<f64>, &[usize; 6]) {

@@ -230,8 +230,11 @@ pub struct WarmEigen<const N: usize> {
     pub vectors: SMatrix<f64, N, N>,
     /// Eigenvalues, in the order of the columns of `vectors`.
     pub values: SVector<f64, N>,
-    /// Sweeps used by the last update (for diagnostics and benchmarks).
+    /// Sweeps used by the last update (for diagnostics and benchmarks); a
+    /// first-order step counts as one.
     pub sweeps: usize,
+    /// Whether the last update was a first-order step (no sweep).
+    pub first_order: bool,
     /// Stop when every off-diagonal entry `a_pq` of `Vᵀ A V` is below
     /// `tolerance · |a_qq − a_pp|`, i.e. when no eigenvector is off by more
     /// than about `tolerance` rad in any plane (or below `1e-15 · max|A|`,
@@ -246,6 +249,7 @@ impl<const N: usize> Default for WarmEigen<N> {
             vectors: SMatrix::identity(),
             values: SVector::zeros(),
             sweeps: 0,
+            first_order: false,
             tolerance: 1e-15,
             updates: 0,
         }
@@ -333,7 +337,8 @@ impl<const N: usize> WarmEigen<N> {
     /// Returns `false` if `a` has a non-finite entry (the state is then
     /// left unchanged).
     pub fn update(&mut self, a: &SMatrix<f64, N, N>) -> bool {
-        if a.iter().any(|x| !x.is_finite()) {
+        // Branch-free (the common case is all finite).
+        if !a.iter().fold(true, |ok, x| ok & x.is_finite()) {
             return false;
         }
         // d = Vᵀ A V (upper triangle from A V, mirrored), as plain arrays for
@@ -371,11 +376,12 @@ impl<const N: usize> WarmEigen<N> {
         // Warm case: every off-diagonal entry small against its diagonal
         // gap. Then one pass of small rotations does the work of a sweep:
         // with r_pq = d_pq / (d_qq − d_pp), the rotation of each plane by
-        // r_pq (its own Jacobi rotation, from the series of
-        // [`jacobi_rotation`]) leaves off-diagonal terms of second order,
+        // r_pq (its own Jacobi rotation, by series in r_pq) leaves
+        // off-diagonal terms of second order,
         // and the diagonal gains the second-order eigenvalue shifts
         // Σ_q d_pq² / (d_pp − d_qq). The rotations keep V orthonormal.
         if self.updates > 0 {
+            let r_max = tol.sqrt().min(1e-2);
             let mut first_order = true;
             let mut any = false;
             let mut ratio = [[0.0_f64; N]; N];
@@ -386,18 +392,16 @@ impl<const N: usize> WarmEigen<N> {
                     if converged(d[p][p], d[q][q], apq) {
                         continue;
                     }
+                    // The step leaves angles of order r_pq²; it needs
+                    // |r_pq| ≤ 1e-2 for the series of the rotation.
                     let gap = d[q][q] - d[p][p];
-                    if gap.abs() <= 1e3 * apq.abs() {
+                    let small = apq.abs() <= r_max * gap.abs();
+                    if !small {
                         first_order = false;
                         break 'pairs;
                     }
                     any = true;
                     let w = apq / gap;
-                    // The step leaves angles of order r_pq².
-                    if w * w > tol {
-                        first_order = false;
-                        break 'pairs;
-                    }
                     ratio[p][q] = w;
                     shift[p] -= apq * w;
                     shift[q] += apq * w;
@@ -410,10 +414,11 @@ impl<const N: usize> WarmEigen<N> {
                             if r == 0.0 {
                                 continue;
                             }
+                            // tan and cos of the Jacobi angle, to O(r⁸).
                             let r2 = r * r;
-                            let t = r * (1.0 - r2 * (1.0 - 2.0 * r2));
+                            let t = r * (1.0 - r2 * (1.0 - r2 * (2.0 - 5.0 * r2)));
                             let t2 = t * t;
-                            let c = 1.0 - t2 * (0.5 - 0.375 * t2);
+                            let c = 1.0 - t2 * (0.5 - t2 * (0.375 - 0.3125 * t2));
                             rotate_columns(&mut v, p, q, c, t * c);
                         }
                     }
@@ -427,9 +432,11 @@ impl<const N: usize> WarmEigen<N> {
                     }
                     sweeps = 1;
                 }
+                self.first_order = true;
                 return self.finish(v, &d, sweeps);
             }
         }
+        self.first_order = false;
         for _ in 0..MAX_SWEEPS {
             let done = (0..N).all(|p| ((p + 1)..N).all(|q| converged(d[p][p], d[q][q], d[p][q])));
             if done {

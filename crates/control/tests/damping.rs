@@ -909,7 +909,7 @@ fn the_tracked_double_diagonalization_stays_exact_along_a_trajectory() {
         let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
         let out = step(&mut ctrl, &q, &qd, &ee_pose(&model, &q));
         assert!(!out.diagnostics.fallback && !out.diagnostics.lambda_regularized);
-        first_order += usize::from(ctrl.modes_sweeps() == 1);
+        first_order += usize::from(ctrl.modes_first_order());
         if step_k % 10 != 0 {
             continue;
         }
