@@ -297,13 +297,54 @@ pub fn report(m: &Metrics) -> String {
             let _ = writeln!(md, "![{caption}]({stem}.png)\n\n*{caption}*\n");
         }
     }
-    // Method notes.
+    // Method notes, with the start poses and the excitation limit the
+    // scenarios used.
     let _ = writeln!(md, "## How the experiments were set up\n");
+    let deg = |v: &serde_json::Value| -> Option<String> {
+        let q: Vec<String> = v
+            .as_array()?
+            .iter()
+            .map(|x| x.as_f64().map(|x| format!("{x}")))
+            .collect::<Option<_>>()?;
+        Some(format!("({})°", q.join(", ")))
+    };
+    // Experiments grouped by start pose.
+    let mut poses: Vec<(String, Vec<&str>)> = Vec::new();
+    let mut amplitude = None;
+    for (experiment, setup) in &m.setup {
+        if let Some(q) = setup.get("q0_deg").and_then(deg) {
+            match poses.iter_mut().find(|(p, _)| *p == q) {
+                Some((_, names)) => names.push(experiment),
+                None => poses.push((q, vec![experiment])),
+            }
+        }
+        if let Some(a) = setup
+            .get("nullspace_amplitude_rad")
+            .and_then(|a| a.as_f64())
+        {
+            amplitude = Some(a);
+        }
+    }
+    if !poses.is_empty() {
+        let _ = writeln!(
+            md,
+            "- Start poses: {}. The paper's Fig. 2 pose is not published. The joint-3 offset takes the arm off the plane where the projected null-space torque of q_N = 0 vanishes (at a planar start nothing moves); the null-space start has the larger offset so that the motor friction does not stop the excitation at once.",
+            poses
+                .iter()
+                .map(|(q, names)| format!("q₀ = {q} ({})", names.join(", ")))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+    if let Some(a) = amplitude {
+        let _ = writeln!(
+            md,
+            "- Null-space excitation: the paper's d_N = −0.5 √k_N gives the null-space mode a negative damping ratio (about −0.25 here), so the oscillation would grow without bound. The controller's excitation limiter keeps the negative damping only while the null-space energy ½ (N1 q̇)ᵀ M̄ (N1 q̇) + ½ k_N ‖V(q − q_N)‖² is below that of a {a} rad amplitude and turns it positive above (a smooth tanh switch), the same for all three projections, which gives a sustained oscillation like the paper's."
+        );
+    }
     let _ = writeln!(
         md,
-        "- Start pose q₀ = (0, −30, 10, 90, 0, −60, 0)°: the paper's Fig. 2 pose is not published; this is the pose of `robots/lwr/PARAMETERS`-style tool-down start with a 10° joint-3 offset. At a planar start with q_N = 0 the projected null-space torque vanishes and nothing moves.\n\
-- Null-space excitation: the paper's d_N = −0.5 √k_N gives the null-space mode a negative damping ratio (about −0.25 here), so the oscillation would grow without bound. The controller's excitation limiter keeps the negative damping only while the null-space energy ½ (N1 q̇)ᵀ M̄ (N1 q̇) + ½ k_N ‖V(q − q_N)‖² is below that of a 1 rad amplitude and turns it positive above (a smooth tanh switch), the same for all three projections, which gives a sustained oscillation like the paper's.\n\
-- Metrics of each null-space phase leave out its first second (the build-up and the switching transient).\n\
+        "- Metrics of each null-space phase leave out its first second (the build-up and the switching transient).\n\
 - Step metrics: overshoot relative to the final value of each step window, ξ from the overshoot of a second-order response, 2 % settling time, steady-state error as the mean of the last 0.3 s of the window against 40 mm, cross-coupling as the peak motion of the other two axes in the window.\n\
 - Each experiment is run with the motor friction of the robot file and without it."
     );

@@ -247,6 +247,10 @@ pub struct Metrics {
     pub experiments_runtime_s: f64,
     /// Simulated seconds and wall seconds per run.
     pub runs: Vec<serde_json::Value>,
+    /// Per experiment, as its scenario set it up: the start pose `q0_deg`
+    /// and, where the controller has one, the null-space excitation limit
+    /// `nullspace_amplitude_rad`.
+    pub setup: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Step schedule of the damping scenarios: (axis, start, end) from the
@@ -677,6 +681,21 @@ pub fn reproduce(
         metrics.eigen = eigen_entries(opts)?;
     }
     for r in &results {
+        let spec = &r.spec.scenario.spec;
+        let amplitude = spec
+            .controller
+            .get("nullspace")
+            .and_then(|n| n.get("amplitude"))
+            .and_then(|a| a.as_float().or_else(|| a.as_integer().map(|i| i as f64)));
+        metrics
+            .setup
+            .entry(r.spec.experiment.clone())
+            .or_insert_with(|| {
+                json!({
+                    "q0_deg": spec.initial.q_deg,
+                    "nullspace_amplitude_rad": amplitude,
+                })
+            });
         metrics.runs.push(json!({
             "name": r.spec.name,
             "simulated_s": r.spec.scenario.spec.duration,

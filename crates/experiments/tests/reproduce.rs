@@ -82,5 +82,27 @@ fn reproduce_writes_everything_and_confirms_the_claims() {
             );
         }
     }
+    // The report states the setup the scenario files give, not a fixed text.
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    let scenario = std::fs::read_to_string(root.join("scenarios/paper/nullspace.toml"))
+        .expect("nullspace scenario");
+    let table: toml::Table = scenario.parse().expect("TOML");
+    let amplitude = table["controller"]["nullspace"]["amplitude"]
+        .as_float()
+        .expect("amplitude");
+    assert!(
+        report.contains(&format!("below that of a {amplitude} rad amplitude")),
+        "report does not state the excitation limit {amplitude} rad"
+    );
+    let q0: Vec<String> = table["initial"]["q_deg"]
+        .as_array()
+        .expect("q_deg")
+        .iter()
+        .map(|x| format!("{}", x.as_float().expect("number")))
+        .collect();
+    assert!(
+        report.contains(&format!("q₀ = ({})° (nullspace)", q0.join(", "))),
+        "report does not state the null-space start pose"
+    );
     std::fs::remove_dir_all(&out).ok();
 }
