@@ -219,9 +219,11 @@ impl<const N: usize> SmallestEigen<N> {
 
 /// Eigen-decomposition `A = V diag(λ) Vᵀ` of a symmetric matrix, kept from
 /// call to call. Each [`WarmEigen::update`] starts from the previous `V`
-/// (rotating `A` into that basis) and runs cyclic Jacobi sweeps until the
-/// off-diagonal part is negligible, so when `A` changes slowly one sweep is
-/// typically enough. Column `k` of `V` follows the same eigenvector through
+/// (rotating `A` into that basis). When every remaining rotation is small
+/// it takes one first-order step (one small Jacobi rotation per plane, no
+/// sweep); otherwise it runs round-robin Jacobi sweeps until every rotation
+/// is below the tolerance. When `A` changes slowly the first-order step is
+/// the rule. Column `k` of `V` follows the same eigenvector through
 /// time (Jacobi rotations from a nearly diagonal start are small), which keeps
 /// anything attached to a mode continuous. Eigenvalues are not sorted.
 #[derive(Clone, Copy, Debug, PartialEq)]
