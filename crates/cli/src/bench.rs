@@ -5,12 +5,13 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
+use impedance_rbd::linalg::Cholesky;
 use impedance_rbd::{
     all_terms, coriolis_matrix, crba, ee_jacobian, ee_jdot_qd, forward_dynamics,
     forward_kinematics, gravity, nonlinear_effects, rnea, JointKind, Model, OpSpace,
 };
 use impedance_urdf::LoadedChain;
-use nalgebra::{Cholesky, SVector};
+use nalgebra::SVector;
 use serde_json::{json, Map, Value};
 
 use crate::robot::{load, with_dof, SplitMix};
@@ -166,7 +167,7 @@ pub fn time_dynamics<const N: usize>(model: &Model<N>) -> Vec<(&'static str, f64
             let q = &states[k][0];
             let m = *crba(model, &mut data, q);
             let j = *ee_jacobian(model, &mut data, q);
-            if let Some(ch) = Cholesky::new(m) {
+            if let Some(ch) = Cholesky::new(&m) {
                 let _ = black_box(ops.compute_lambda(&ch, &j));
             }
         }),
@@ -177,7 +178,7 @@ pub fn time_dynamics<const N: usize>(model: &Model<N>) -> Vec<(&'static str, f64
             let q = &states[k][0];
             let m = *crba(model, &mut data, q);
             let j = *ee_jacobian(model, &mut data, q);
-            if let Some(ch) = Cholesky::new(m) {
+            if let Some(ch) = Cholesky::new(&m) {
                 if ops.compute_lambda(&ch, &j).is_ok() {
                     black_box(ops.compute_n3(&j));
                 }

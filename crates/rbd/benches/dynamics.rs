@@ -14,13 +14,14 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use impedance_rbd::linalg::Cholesky;
 use impedance_rbd::spatial::rpy_to_matrix;
 use impedance_rbd::{
     all_terms, all_terms_with_coriolis, coriolis_matrix, crba, ee_jacobian, ee_jdot_qd,
     forward_dynamics, forward_kinematics, gravity, nonlinear_effects, rnea, BodyInertia, ChainSpec,
     FrameSpec, JointKind, JointLimits, JointSpec, Model, OpSpace, Placement,
 };
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use support::Rng;
 
 const N: usize = 7;
@@ -283,7 +284,7 @@ fn benches(c: &mut Criterion) {
     let mut ops = OpSpace::<N>::default();
     cycle(c, "lambda", &cfgs, |x| {
         let m = *crba(model, d, &x.q);
-        let chol = Cholesky::new(m).expect("M is positive definite");
+        let chol = Cholesky::new(&m).expect("M is positive definite");
         black_box(ops.compute_lambda(&chol, &x.j).ok());
     });
     // N3 alone, from an operational-space workspace prepared per configuration.
@@ -291,7 +292,7 @@ fn benches(c: &mut Criterion) {
         .iter()
         .map(|x| {
             let m = *crba(model, d, &x.q);
-            let chol = Cholesky::new(m).expect("M is positive definite");
+            let chol = Cholesky::new(&m).expect("M is positive definite");
             let mut o = OpSpace::<N>::default();
             o.compute_lambda(&chol, &x.j).expect("Λ exists");
             o

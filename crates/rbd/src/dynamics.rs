@@ -4,11 +4,12 @@
 //! Equations of motion `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ`, world-frame
 //! formulation (see [`crate::spatial`]).
 
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector};
 
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::kinematics::{fill_ee_jacobian, fill_ee_jdot_qd, forward_kinematics, velocity_pass};
+use crate::linalg::Cholesky;
 use crate::model::Model;
 use crate::spatial::{skew, Force, Motion, SpatialInertia};
 
@@ -247,9 +248,9 @@ pub fn forward_dynamics<'a, const N: usize>(
     rnea_passes(model, data, Some(qd), None, &mut nle);
     data.nle = nle;
     crba_pass(data);
-    let chol = Cholesky::new(data.m).ok_or(DynamicsError::MassNotPositiveDefinite)?;
+    let chol = Cholesky::new(&data.m).ok_or(DynamicsError::MassNotPositiveDefinite)?;
     let mut qdd = tau - nle;
-    chol.solve_mut(&mut qdd);
+    chol.solve_in_place(&mut qdd);
     data.qdd = qdd;
     Ok(&data.qdd)
 }

@@ -1,7 +1,9 @@
 //! Every quantity of the reference-fixture format for one joint state: what
 //! `impedance inspect` prints and what the Pinocchio comparison tests check.
 
-use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+
+use crate::linalg::Cholesky;
 
 use crate::dynamics::{coriolis_matrix, crba, forward_dynamics, gravity, nonlinear_effects, rnea};
 use crate::kinematics::{ee_jacobian, ee_jdot_qd};
@@ -72,7 +74,7 @@ pub fn evaluate_case<const N: usize>(
     let mut n3 = None;
     let mut cond_lambda = None;
     if rank_j >= 6 {
-        if let Some(chol) = Cholesky::new(m) {
+        if let Some(chol) = Cholesky::new(&m) {
             if ops.compute_lambda(&chol, &j).is_ok() {
                 let ev = nalgebra::SymmetricEigen::new(ops.lambda_inv).eigenvalues;
                 let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {

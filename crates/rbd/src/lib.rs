@@ -20,6 +20,9 @@
 //! | [`all_terms`] | ee pose, `J`, `J̇q̇`, `M`, `nle`, `g` | |
 //! | [`OpSpace`] | `Λ`, `N1`, `N3` | `Λ = (J M⁻¹ Jᵀ)⁻¹` |
 //!
+//! [`linalg`] holds the small Cholesky factorisation that forward dynamics,
+//! [`OpSpace`] and the controller crate share.
+//!
 //! Units are SI; twists and wrenches are `[linear; angular]`; the world frame
 //! is the root of the chain (fixed base).
 #![deny(missing_docs)]
@@ -29,6 +32,7 @@ pub mod dynamics;
 pub mod error;
 pub mod inspect;
 pub mod kinematics;
+pub mod linalg;
 pub mod model;
 pub mod opspace;
 pub mod spatial;

@@ -6,9 +6,10 @@
 //! pass the reduced inertia `M̄ = M + (I + K_T)⁻¹ B` of a flexible-joint arm
 //! instead of the rigid `M`.
 
-use nalgebra::{Cholesky, Matrix6, SMatrix, Vector6};
+use nalgebra::{Matrix6, SMatrix, Vector6};
 
 use crate::error::DynamicsError;
+use crate::linalg::{gram, Cholesky};
 
 /// Relative rank threshold: singular values of `J` below `RANK_TOL · σ_max`
 /// count as zero.
@@ -52,22 +53,25 @@ impl<const N: usize> Default for OpSpace<N> {
 }
 
 impl<const N: usize> OpSpace<N> {
-    /// `Λ = (J M⁻¹ Jᵀ)⁻¹` and `M⁻¹ Jᵀ`, from a factorised `M`. O(N²·6).
+    /// `Λ = (J M⁻¹ Jᵀ)⁻¹` and `M⁻¹ Jᵀ`, from a factorised `M = L Lᵀ`
+    /// (pass [`Cholesky::new`] of `M`, or of any other joint-space inertia).
+    /// With `W = J L⁻ᵀ`: `J M⁻¹ Jᵀ = W Wᵀ` (exactly symmetric) and
+    /// `J M⁻¹ = W L⁻¹`. O(N²·6).
     ///
     /// # Errors
     /// [`DynamicsError::SingularJacobian`] if `J M⁻¹ Jᵀ` is not positive
     /// definite in floating point.
     pub fn compute_lambda(
         &mut self,
-        m_chol: &Cholesky<f64, nalgebra::Const<N>>,
+        m_chol: &Cholesky<N>,
         j: &SMatrix<f64, 6, N>,
     ) -> Result<&Matrix6<f64>, DynamicsError> {
-        let mut minv_jt = j.transpose();
-        m_chol.solve_mut(&mut minv_jt);
-        self.minv_jt = minv_jt;
-        let a = j * minv_jt;
-        self.lambda_inv = (a + a.transpose()) * 0.5;
-        let chol = Cholesky::new(self.lambda_inv).ok_or(DynamicsError::SingularJacobian)?;
+        let mut w = *j;
+        m_chol.forward_rows(&mut w);
+        self.lambda_inv = gram(&w);
+        m_chol.backward_rows(&mut w);
+        self.minv_jt = w.transpose();
+        let chol = Cholesky::new(&self.lambda_inv).ok_or(DynamicsError::SingularJacobian)?;
         let l = chol.inverse();
         // A rank-deficient J can still factorise on round-off pivots: accept
         // Λ only if it inverts J M⁻¹ Jᵀ to 1e-6.
@@ -75,7 +79,7 @@ impl<const N: usize> OpSpace<N> {
         if residual.is_nan() || residual > 1e-6 {
             return Err(DynamicsError::SingularJacobian);
         }
-        self.lambda = (l + l.transpose()) * 0.5;
+        self.lambda = l;
         Ok(&self.lambda)
     }
 

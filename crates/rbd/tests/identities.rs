@@ -788,8 +788,11 @@ fn opspace_identities<const N: usize>(c: &Case<N>, data: &mut Data<N>) {
     if s[0] == 0.0 || s[5] < 1e-3 * s[0] {
         return;
     }
-    let chol = Cholesky::new(m).unwrap_or_else(|| panic!("{}: M not SPD", c.spec.name));
-    let minv = chol.inverse();
+    let minv = Cholesky::new(m)
+        .unwrap_or_else(|| panic!("{}: M not SPD", c.spec.name))
+        .inverse();
+    let chol = impedance_rbd::linalg::Cholesky::new(&m)
+        .unwrap_or_else(|| panic!("{}: M not SPD", c.spec.name));
     let mut ops = OpSpace::<N>::default();
     let lambda = *ops
         .compute_lambda(&chol, &j)
@@ -880,7 +883,8 @@ fn compute_lambda_rejects_rank_deficient_jacobians() {
             let mut data = c.model.make_data();
             let j = *ee_jacobian(&c.model, &mut data, &c.state.q);
             let m = *crba(&c.model, &mut data, &c.state.q);
-            let chol = Cholesky::new(m).unwrap_or_else(|| panic!("{}: M not SPD", c.spec.name));
+            let chol = impedance_rbd::linalg::Cholesky::new(&m)
+                .unwrap_or_else(|| panic!("{}: M not SPD", c.spec.name));
             let mut ops = OpSpace::<N>::default();
             ops.compute_n1(&j);
             let rank = ops.rank;

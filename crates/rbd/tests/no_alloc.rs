@@ -9,13 +9,14 @@ mod support;
 use std::hint::black_box;
 
 use allocation_counter::{measure, AllocationInfo};
+use impedance_rbd::linalg::Cholesky;
 use impedance_rbd::{
     all_terms, all_terms_with_coriolis, coriolis_matrix, crba, ee_jacobian,
     ee_jacobian_time_variation, ee_jdot_qd, forward_dynamics, forward_kinematics, frame_jacobian,
     frame_placement, gravity, nonlinear_effects, right_singular_vectors, rnea,
     update_frame_placements, Data, Model, OpSpace,
 };
-use nalgebra::{Cholesky, SMatrix};
+use nalgebra::SMatrix;
 use support::{build_model, random_chain, random_state, State};
 
 const N: usize = 7;
@@ -181,7 +182,7 @@ fn algorithms_do_not_allocate() {
         count(&states, |s| {
             let j = *ee_jacobian(model, d, &s.q);
             let m = *crba(model, d, &s.q);
-            if let Some(chol) = Cholesky::new(m) {
+            if let Some(chol) = Cholesky::new(&m) {
                 if ops.compute_lambda(&chol, &j).is_ok() {
                     black_box(ops.compute_n3(&j));
                 }
@@ -217,7 +218,7 @@ fn opspace_path_is_exercised() {
     for s in &states {
         let j = *ee_jacobian(&model, &mut data, &s.q);
         let m = *crba(&model, &mut data, &s.q);
-        let chol = Cholesky::new(m).expect("M is positive definite");
+        let chol = Cholesky::new(&m).expect("M is positive definite");
         if ops.compute_lambda(&chol, &j).is_ok() {
             ops.compute_n3(&j);
             full += 1;

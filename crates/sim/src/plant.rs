@@ -21,8 +21,9 @@
 //!
 //! Nothing here allocates after [`Plant::new`].
 
+use impedance_rbd::linalg::Cholesky;
 use impedance_rbd::{all_terms, forward_dynamics, Data, Model, Placement};
-use nalgebra::{Cholesky, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{SMatrix, SVector, Vector3, Vector6};
 
 use crate::environment::Environment;
 use crate::error::SimError;
@@ -270,8 +271,8 @@ impl<const N: usize> Plant<N> {
         for i in 0..N {
             m[(i, i)] += self.b_link[i];
         }
-        let chol = Cholesky::new(m)?;
-        chol.solve_mut(&mut rhs);
+        let chol = Cholesky::new(&m)?;
+        chol.solve_in_place(&mut rhs);
         Some(LinkAccel { qdd: rhs })
     }
 
@@ -420,8 +421,8 @@ impl<const N: usize> Plant<N> {
                     m[(i, i)] += hd * (p.b[i] + h * slope) / w[i];
                     r1[i] += hd * r2[i] / w[i];
                 }
-                let chol = Cholesky::new(m)?;
-                chol.solve_mut(&mut r1);
+                let chol = Cholesky::new(&m)?;
+                chol.solve_in_place(&mut r1);
                 let dqd = r1;
                 let dthd = SVector::<f64, N>::from_fn(|i, _| (r2[i] + h * p.d[i] * dqd[i]) / w[i]);
                 let qd = x.qd + dqd;
@@ -444,8 +445,8 @@ impl<const N: usize> Plant<N> {
                     r[i] = h * (tau_m[i] - tf - self.data.nle[i] + tau_ext[i]);
                     m[(i, i)] += self.b_link[i] + h * slope;
                 }
-                let chol = Cholesky::new(m)?;
-                chol.solve_mut(&mut r);
+                let chol = Cholesky::new(&m)?;
+                chol.solve_in_place(&mut r);
                 let qd = x.qd + r;
                 let q = x.q + qd * h;
                 Some(PlantState {
