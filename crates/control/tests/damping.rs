@@ -885,6 +885,17 @@ fn the_controller_applies_the_designs() {
     }
 }
 
+/// Cycle `k` of a 1 kHz trajectory of the LWR arm: every joint swings by
+/// 0.3 rad about a bent pose, at 0.3–0.6 Hz. Returns `(q, q̇)`.
+fn swing(k: usize) -> (SVector<f64, 7>, SVector<f64, 7>) {
+    let centre = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0];
+    let t = k as f64 * 1e-3;
+    let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
+    let q = SVector::<f64, 7>::from_fn(|i, _| centre[i] + 0.3 * (w(i) * t + i as f64).sin());
+    let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
+    (q, qd)
+}
+
 /// In a running controller the double-diagonalization design follows Λ(q)
 /// with warm-started decompositions (first-order steps at the real-time
 /// tolerance). Along a 1 kHz trajectory of the LWR arm (3 s, every joint
@@ -899,14 +910,10 @@ fn the_tracked_double_diagonalization_stays_exact_along_a_trajectory() {
     let toml = base_toml("").replace("xi = 0.7", &format!("xi = {xi:?}"));
     let mut ctrl = ImpedanceController::new(&model, &config(&toml)).expect("config");
     let k = diag(TABLE_II);
-    let centre = SVector::<f64, 7>::from_column_slice(&[0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]);
     let want = doubled(&xi);
     let (mut worst_ratio, mut worst_d, mut first_order) = (0.0_f64, 0.0_f64, 0usize);
     for step_k in 0..3000 {
-        let t = step_k as f64 * 1e-3;
-        let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
-        let q = SVector::<f64, 7>::from_fn(|i, _| centre[i] + 0.3 * (w(i) * t + i as f64).sin());
-        let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
+        let (q, qd) = swing(step_k);
         let out = step(&mut ctrl, &q, &qd, &ee_pose(&model, &q));
         assert!(!out.diagnostics.fallback && !out.diagnostics.lambda_regularized);
         first_order += usize::from(ctrl.modes_first_order());
@@ -951,13 +958,9 @@ fn the_tracked_square_root_of_lambda_stays_accurate_along_a_trajectory() {
         "design = \"factorization\"",
     );
     let mut ctrl = ImpedanceController::new(&model, &config(&toml)).expect("config");
-    let centre = SVector::<f64, 7>::from_column_slice(&[0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]);
     let mut worst = 0.0_f64;
     for step_k in 0..3000 {
-        let t = step_k as f64 * 1e-3;
-        let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
-        let q = SVector::<f64, 7>::from_fn(|i, _| centre[i] + 0.3 * (w(i) * t + i as f64).sin());
-        let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
+        let (q, qd) = swing(step_k);
         let out = step(&mut ctrl, &q, &qd, &ee_pose(&model, &q));
         assert!(!out.diagnostics.fallback);
         let terms = ctrl.terms();

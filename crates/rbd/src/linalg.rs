@@ -179,21 +179,15 @@ mod tests {
     use super::*;
     use nalgebra::Matrix6;
 
-    fn spd(seed: u64) -> Matrix6<f64> {
-        let mut s = seed;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
-        let a = Matrix6::from_fn(|_, _| r());
-        a * a.transpose() + Matrix6::identity() * 0.1
+    /// A Hilbert matrix plus `shift · I`: symmetric positive definite and
+    /// badly conditioned for small shifts.
+    fn spd(shift: f64) -> Matrix6<f64> {
+        Matrix6::from_fn(|i, j| 1.0 / (i + j + 1) as f64) + Matrix6::identity() * shift
     }
 
     #[test]
     fn cholesky_solves_and_inverts() {
-        let a = spd(3);
+        let a = spd(0.1);
         let ch = Cholesky::new(&a).expect("spd");
         let b = SVector::<f64, 6>::from_fn(|i, _| i as f64 - 2.0);
         let x = ch.solve_vec(&b);
@@ -206,7 +200,7 @@ mod tests {
 
     #[test]
     fn row_solves_and_gram() {
-        let a = spd(5);
+        let a = spd(1e-3);
         let ch = Cholesky::new(&a).expect("spd");
         let z = SMatrix::<f64, 4, 6>::from_fn(|i, j| (i as f64 + 1.0) * (j as f64 - 2.5));
         // Z L⁻ᵀ, then Z A⁻¹: against the explicit triangular and full inverses.
