@@ -616,33 +616,18 @@ impl<const N: usize> ImpedanceController<N> {
         (self.x_f, self.v_f, self.a_f)
     }
 
-    /// `N1 x = x − J⁺J x`: as `x − Pᵀ (P x)` from the factor of `J Jᵀ` away
-    /// from singularities, from the SVD of `J` (with its rank decision) near
-    /// them.
-    fn n1_times(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
-        match (self.n1_factor_valid, self.use_svd) {
-            (true, false) => x - self.n1_factor * self.n1_factor.tr_mul(x),
-            _ => self.svd.project_n1(x, RANK_TOL),
-        }
-    }
-
-    /// `N1` applied to three vectors at once, as the columns of the result.
-    fn n1_times3(
-        &self,
-        a: &SVector<f64, N>,
-        b: &SVector<f64, N>,
-        c: &SVector<f64, N>,
-    ) -> SMatrix<f64, N, 3> {
-        match (self.n1_factor_valid, self.use_svd) {
-            (true, false) => {
-                let x = SMatrix::<f64, N, 3>::from_columns(&[*a, *b, *c]);
-                x - self.n1_factor * self.n1_factor.tr_mul(&x)
+    /// `N1 X = X − J⁺J X` for the columns of `X`: as `X − Pᵀ (P X)` from the
+    /// factor of `J Jᵀ` away from singularities, from the SVD of `J` (with
+    /// its rank decision) near them.
+    fn n1_times<const C: usize>(&self, x: &SMatrix<f64, N, C>) -> SMatrix<f64, N, C> {
+        if self.n1_factor_valid && !self.use_svd {
+            x - self.n1_factor * self.n1_factor.tr_mul(x)
+        } else {
+            let mut out = *x;
+            for k in 0..C {
+                out.set_column(k, &self.svd.project_n1(&x.column(k).into_owned(), RANK_TOL));
             }
-            _ => SMatrix::<f64, N, 3>::from_columns(&[
-                self.svd.project_n1(a, RANK_TOL),
-                self.svd.project_n1(b, RANK_TOL),
-                self.svd.project_n1(c, RANK_TOL),
-            ]),
+            out
         }
     }
 
@@ -683,9 +668,7 @@ impl<const N: usize> ImpedanceController<N> {
             return false;
         };
         t.y_t = *j;
-        chol.forward_rows(&mut t.y_t);
-        let lambda_inv_raw = gram(&t.y_t);
-        chol.backward_rows(&mut t.y_t);
+        let lambda_inv_raw = chol.congruence_inverse(&mut t.y_t);
         // σ_min(J) from J Jᵀ (warm inverse iteration): the singularity
         // measure. The SVD of J is computed only near singularities, where
         // N1 needs its rank decision.
@@ -789,7 +772,11 @@ impl<const N: usize> ImpedanceController<N> {
         // Null space: energy and the excitation limiter.
         let delta = q - self.settings.q_n;
         // N1 applied to (q − q_N), q̇ and the tracked null-space direction at once.
-        let n1x = self.n1_times3(&delta, qd, &self.null_dir);
+        let n1x = self.n1_times(&SMatrix::<f64, N, 3>::from_columns(&[
+            delta,
+            *qd,
+            self.null_dir,
+        ]));
         let (n1_delta, n1_qd) = (n1x.column(0), n1x.column(1));
         let k_mean = self.k_n.sum() / N as f64;
         let null_energy =

@@ -92,20 +92,26 @@ impl<const N: usize> Default for WarmEigen<N> {
     }
 }
 
+/// The Jacobi rotation `(t, c)` (`t = tan φ`, `c = cos φ`) of a 2×2 block
+/// whose off-diagonal is small against its gap, from `r = a_pq / (a_qq −
+/// a_pp)`: the series `t = r − r³ + 2r⁵ − 5r⁷` and `c = 1 − t²/2 + 3t⁴/8 −
+/// 5t⁶/16`, exact to round-off for `|r| ≤ 1e-2` and free of square roots.
+#[inline]
+fn small_rotation(r: f64) -> (f64, f64) {
+    let r2 = r * r;
+    let t = r * (1.0 - r2 * (1.0 - r2 * (2.0 - 5.0 * r2)));
+    let t2 = t * t;
+    (t, 1.0 - t2 * (0.5 - t2 * (0.375 - 0.3125 * t2)))
+}
+
 /// The Jacobi rotation `(t, c)` (`t = tan φ`, `c = cos φ`, `|φ| ≤ π/4`) that
-/// zeroes `a_pq` of a symmetric 2×2 block. When `a_pq` is small compared
-/// with `a_qq − a_pp` (the warm-started case) the series `t = r − r³ + 2r⁵`,
-/// `r = a_pq / (a_qq − a_pp)`, and `c = 1 − t²/2 + 3t⁴/8` are exact to
-/// round-off and avoid the square roots.
+/// zeroes `a_pq` of a symmetric 2×2 block; by [`small_rotation`] when `a_pq`
+/// is small compared with `a_qq − a_pp` (the warm-started case).
 #[inline]
 fn jacobi_rotation(app: f64, aqq: f64, apq: f64) -> (f64, f64) {
     let gap = aqq - app;
     if gap.abs() > 1e3 * apq.abs() {
-        let r = apq / gap;
-        let r2 = r * r;
-        let t = r * (1.0 - r2 * (1.0 - 2.0 * r2));
-        let t2 = t * t;
-        (t, 1.0 - t2 * (0.5 - 0.375 * t2))
+        small_rotation(apq / gap)
     } else {
         let theta = gap / (2.0 * apq);
         let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
@@ -212,9 +218,9 @@ impl<const N: usize> WarmEigen<N> {
         // Warm case: every off-diagonal entry small against its diagonal
         // gap. Then one pass of small rotations does the work of a sweep:
         // with r_pq = d_pq / (d_qq − d_pp), the rotation of each plane by
-        // r_pq (its own Jacobi rotation, by series in r_pq) leaves
-        // off-diagonal terms of second order,
-        // and the diagonal gains the second-order eigenvalue shifts
+        // r_pq (its own Jacobi rotation, [`small_rotation`]) leaves
+        // off-diagonal terms of second order, and the diagonal gains the
+        // second-order eigenvalue shifts
         // Σ_q d_pq² / (d_pp − d_qq). The rotations keep V orthonormal.
         if self.updates > 0 {
             let r_max = tol.sqrt().min(1e-2);
@@ -229,7 +235,7 @@ impl<const N: usize> WarmEigen<N> {
                         continue;
                     }
                     // The step leaves angles of order r_pq²; it needs
-                    // |r_pq| ≤ 1e-2 for the series of the rotation.
+                    // |r_pq| ≤ 1e-2 for [`small_rotation`].
                     let gap = d[q][q] - d[p][p];
                     let small = apq.abs() <= r_max * gap.abs();
                     if !small {
@@ -250,11 +256,7 @@ impl<const N: usize> WarmEigen<N> {
                             if r == 0.0 {
                                 continue;
                             }
-                            // tan and cos of the Jacobi angle, to O(r⁸).
-                            let r2 = r * r;
-                            let t = r * (1.0 - r2 * (1.0 - r2 * (2.0 - 5.0 * r2)));
-                            let t2 = t * t;
-                            let c = 1.0 - t2 * (0.5 - t2 * (0.375 - 0.3125 * t2));
+                            let (t, c) = small_rotation(r);
                             rotate_columns(&mut v, p, q, c, t * c);
                         }
                     }

@@ -119,6 +119,20 @@ impl<const N: usize> Cholesky<N> {
         }
     }
 
+    /// `Z A⁻¹ Zᵀ` for a `C×N` matrix `Z`, exactly symmetric, with `Z`
+    /// replaced by `Z A⁻¹`: with `W = Z L⁻ᵀ`, `Z A⁻¹ Zᵀ = W Wᵀ` and
+    /// `Z A⁻¹ = W L⁻¹`. For `Z = J` and `A = M` these are `Λ⁻¹` and `J M⁻¹`.
+    #[inline]
+    pub fn congruence_inverse<const C: usize>(
+        &self,
+        z: &mut SMatrix<f64, C, N>,
+    ) -> SMatrix<f64, C, C> {
+        self.forward_rows(z);
+        let g = gram(z);
+        self.backward_rows(z);
+        g
+    }
+
     /// `A⁻¹ b` for one vector.
     #[inline]
     pub fn solve_vec(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
@@ -215,5 +229,9 @@ mod tests {
         assert!((g - want).norm() < 1e-11 * want.norm());
         ch.backward_rows(&mut w);
         assert!((w * a - z).norm() < 1e-11 * z.norm());
+        // Both at once.
+        let mut za = z;
+        assert_eq!(ch.congruence_inverse(&mut za), g);
+        assert_eq!(za, w);
     }
 }

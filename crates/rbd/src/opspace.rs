@@ -9,7 +9,7 @@
 use nalgebra::{Matrix6, SMatrix, Vector6};
 
 use crate::error::DynamicsError;
-use crate::linalg::{gram, Cholesky};
+use crate::linalg::Cholesky;
 
 /// Relative rank threshold: singular values of `J` below `RANK_TOL · σ_max`
 /// count as zero.
@@ -66,11 +66,9 @@ impl<const N: usize> OpSpace<N> {
         m_chol: &Cholesky<N>,
         j: &SMatrix<f64, 6, N>,
     ) -> Result<&Matrix6<f64>, DynamicsError> {
-        let mut w = *j;
-        m_chol.forward_rows(&mut w);
-        self.lambda_inv = gram(&w);
-        m_chol.backward_rows(&mut w);
-        self.minv_jt = w.transpose();
+        let mut j_minv = *j;
+        self.lambda_inv = m_chol.congruence_inverse(&mut j_minv);
+        self.minv_jt = j_minv.transpose();
         let chol = Cholesky::new(&self.lambda_inv).ok_or(DynamicsError::SingularJacobian)?;
         let l = chol.inverse();
         // A rank-deficient J can still factorise on round-off pivots: accept
