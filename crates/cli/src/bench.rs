@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
+use impedance_control::trajectory::swing;
 use impedance_rbd::linalg::Cholesky;
 use impedance_rbd::{
     all_terms, coriolis_matrix, crba, ee_jacobian, ee_jdot_qd, forward_dynamics,
@@ -278,29 +279,15 @@ pub fn time_control<const N: usize>(
     // warm-started decompositions work as they do on a robot.
     let states = random_states(model, 20_240_602);
     let centre = states[0][0];
-    let traj: Vec<[SVector<f64, N>; 2]> = (0..CONTROL_STATES)
-        .map(|k| {
-            let t = k as f64 * 1e-3;
-            let q = SVector::<f64, N>::from_fn(|i, _| {
-                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
-                centre[i] + 0.3 * (w * t + i as f64).sin()
-            });
-            let qd = SVector::<f64, N>::from_fn(|i, _| {
-                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
-                0.3 * w * (w * t + i as f64).cos()
-            });
-            [q, qd]
-        })
-        .collect();
     // Setpoints near each state's own ee pose, so the errors are realistic.
     let mut data = model.make_data();
-    let inputs: Vec<Input<N>> = traj
-        .iter()
-        .map(|[q, qd]| {
-            forward_kinematics(model, &mut data, q);
+    let inputs: Vec<Input<N>> = (0..CONTROL_STATES)
+        .map(|k| swing(&centre, 0.3, k as f64 * 1e-3))
+        .map(|(q, qd)| {
+            forward_kinematics(model, &mut data, &q);
             let mut x_d = data.o_m_ee;
             x_d.trans += nalgebra::Vector3::new(0.01, -0.02, 0.015);
-            Input::hold(*q, *qd, x_d)
+            Input::hold(q, qd, x_d)
         })
         .collect();
     let mut results = Vec::new();

@@ -5,6 +5,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use impedance_control::linalg::{Cholesky, SmallestEigen, WarmEigen};
+use impedance_control::trajectory::swing;
 use impedance_rbd::{all_terms_with_coriolis, forward_kinematics};
 use impedance_urdf::{load_model, LoadOptions};
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
@@ -35,14 +36,7 @@ fn main() {
     let centre = SVector::<f64, 7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]);
     let states: Vec<[SVector<f64, 7>; 2]> = (0..2000)
         .map(|k| {
-            let t = k as f64 * 1e-3;
-            let q = SVector::<f64, 7>::from_fn(|i, _| {
-                centre[i]
-                    + 0.3 * ((0.3 + 0.05 * i as f64) * std::f64::consts::TAU * t + i as f64).sin()
-            });
-            let qd = SVector::<f64, 7>::from_fn(|i, _| {
-                0.5 * ((0.3 + 0.05 * i as f64) * std::f64::consts::TAU * t + i as f64).cos()
-            });
+            let (q, qd) = swing(&centre, 0.3, k as f64 * 1e-3);
             [q, qd]
         })
         .collect();

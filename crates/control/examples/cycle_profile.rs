@@ -4,6 +4,7 @@
 
 use std::time::Instant;
 
+use impedance_control::trajectory::swing;
 use impedance_control::{ControllerConfig, ImpedanceController, Input, Output};
 use impedance_rbd::forward_kinematics;
 use impedance_urdf::{load_model, LoadOptions};
@@ -44,15 +45,7 @@ torque_gain = 4.0
     let centre = SVector::<f64, 7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]);
     let inputs: Vec<Input<7>> = (0..2000)
         .map(|k| {
-            let t = k as f64 * 1e-3;
-            let q = SVector::<f64, 7>::from_fn(|i, _| {
-                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
-                centre[i] + 0.3 * (w * t + i as f64).sin()
-            });
-            let qd = SVector::<f64, 7>::from_fn(|i, _| {
-                let w = 2.0 * std::f64::consts::PI * (0.3 + 0.05 * i as f64);
-                0.3 * w * (w * t + i as f64).cos()
-            });
+            let (q, qd) = swing(&centre, 0.3, k as f64 * 1e-3);
             forward_kinematics(&model, &mut data, &q);
             let mut x_d = data.o_m_ee;
             x_d.trans += Vector3::new(0.01, -0.02, 0.015);

@@ -17,6 +17,7 @@ pub mod impedance;
 pub mod linalg;
 pub mod orientation;
 pub mod torque;
+pub mod trajectory;
 
 pub use config::{CartesianLaw, ConfigError, ControllerConfig, Projection, Settings};
 pub use damping::{DampingDesign, DesignError};

@@ -886,14 +886,10 @@ fn the_controller_applies_the_designs() {
 }
 
 /// Cycle `k` of a 1 kHz trajectory of the LWR arm: every joint swings by
-/// 0.3 rad about a bent pose, at 0.3–0.6 Hz. Returns `(q, q̇)`.
+/// 0.3 rad about a bent pose. Returns `(q, q̇)`.
 fn swing(k: usize) -> (SVector<f64, 7>, SVector<f64, 7>) {
-    let centre = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0];
-    let t = k as f64 * 1e-3;
-    let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
-    let q = SVector::<f64, 7>::from_fn(|i, _| centre[i] + 0.3 * (w(i) * t + i as f64).sin());
-    let qd = SVector::<f64, 7>::from_fn(|i, _| 0.3 * w(i) * (w(i) * t + i as f64).cos());
-    (q, qd)
+    let centre = SVector::<f64, 7>::from_column_slice(&[0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]);
+    impedance_control::trajectory::swing(&centre, 0.3, k as f64 * 1e-3)
 }
 
 /// In a running controller the double-diagonalization design follows Λ(q)

@@ -1,0 +1,34 @@
+//! A smooth joint motion for benchmarks and tests: what a 1 kHz control loop
+//! sees of an arm moving at moderate speed, so that the warm-started
+//! decompositions of the controller work as they do on a robot.
+
+use nalgebra::SVector;
+
+/// Joint `i` swings by `amplitude` (rad) about `centre[i]` at
+/// `0.3 + 0.05 i` Hz with phase `i` rad. Returns `(q, q̇)` at time `t` (s).
+pub fn swing<const N: usize>(
+    centre: &SVector<f64, N>,
+    amplitude: f64,
+    t: f64,
+) -> (SVector<f64, N>, SVector<f64, N>) {
+    let w = |i: usize| std::f64::consts::TAU * (0.3 + 0.05 * i as f64);
+    let q = SVector::<f64, N>::from_fn(|i, _| centre[i] + amplitude * (w(i) * t + i as f64).sin());
+    let qd = SVector::<f64, N>::from_fn(|i, _| amplitude * w(i) * (w(i) * t + i as f64).cos());
+    (q, qd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `q̇` is the time derivative of `q` (central difference).
+    #[test]
+    fn velocity_is_the_derivative_of_position() {
+        let centre = SVector::<f64, 7>::from_fn(|i, _| 0.1 * i as f64);
+        let (h, t) = (1e-6, 0.37);
+        let (qp, _) = swing(&centre, 0.3, t + h);
+        let (qm, _) = swing(&centre, 0.3, t - h);
+        let (_, qd) = swing(&centre, 0.3, t);
+        assert!(((qp - qm) / (2.0 * h) - qd).amax() < 1e-8);
+    }
+}
