@@ -682,15 +682,15 @@ pub fn reproduce(
     }
     for r in &results {
         let spec = &r.spec.scenario.spec;
-        let amplitude = spec
-            .controller
-            .get("nullspace")
-            .and_then(|n| n.get("amplitude"))
-            .and_then(|a| a.as_float().or_else(|| a.as_integer().map(|i| i as f64)));
         metrics
             .setup
             .entry(r.spec.experiment.clone())
             .or_insert_with(|| {
+                let amplitude = spec
+                    .controller
+                    .get("nullspace")
+                    .and_then(|n| n.get("amplitude"))
+                    .and_then(|a| a.as_float().or_else(|| a.as_integer().map(|i| i as f64)));
                 json!({
                     "q0_deg": spec.initial.q_deg,
                     "nullspace_amplitude_rad": amplitude,
