@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
-use impedance_control::trajectory::swing;
+use impedance_control::bench::swing;
 use impedance_rbd::linalg::Cholesky;
 use impedance_rbd::{
     all_terms, coriolis_matrix, crba, ee_jacobian, ee_jdot_qd, forward_dynamics,
@@ -228,31 +228,15 @@ pub fn run_dynamics(args: &DynamicsArgs) -> Result<()> {
 pub struct ControlArgs {
     #[command(flatten)]
     robot: RobotArgs,
-    /// Controller configuration (TOML); default: Table II stiffness, ξ = 0.7,
-    /// null-space stiffness 10 N·m/rad, K_T = 4, no motor inertia.
+    /// Controller configuration (TOML); default: Table II stiffness,
+    /// ξ = (0.3, 1, 0.3, 0.7, 0.7, 0.7), null-space stiffness 10 N·m/rad,
+    /// K_T = 4, no motor inertia (`impedance_control::bench::CONFIG_TOML`).
     #[arg(long)]
     config: Option<std::path::PathBuf>,
     /// Print `{"robot": ..., "ns": {"passive/N3/double_diagonalization": ...}, "full_cycle_ns": ...}`.
     #[arg(long)]
     json: bool,
 }
-
-/// The controller configuration `bench control` uses without `--config`.
-pub const DEFAULT_CONTROL_TOML: &str = r#"
-law = "passive"
-projection = "n3"
-[stiffness]
-translational = [4000, 4000, 4000]
-rotational = [300, 300, 300]
-[damping]
-design = "double_diagonalization"
-xi = [0.3, 1.0, 0.3, 0.7, 0.7, 0.7]
-[nullspace]
-stiffness = 10.0
-damping = 1.0
-[reduced_inertia]
-torque_gain = 4.0
-"#;
 
 /// States of the smooth trajectory `bench control` runs along (1 kHz).
 pub const CONTROL_STATES: usize = 2000;
@@ -366,9 +350,10 @@ pub fn run_control(args: &ControlArgs) -> Result<()> {
                 .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", p.display()))?;
             impedance_control::ControllerConfig::from_toml_str(&text, &p.display().to_string())?
         }
-        None => {
-            impedance_control::ControllerConfig::from_toml_str(DEFAULT_CONTROL_TOML, "default")?
-        }
+        None => impedance_control::ControllerConfig::from_toml_str(
+            impedance_control::bench::CONFIG_TOML,
+            "default",
+        )?,
     };
     let (robot, times, full) = with_dof!(chain.dof(), bench_control_n(&chain, &config))?;
     if args.json {

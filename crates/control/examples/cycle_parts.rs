@@ -4,8 +4,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use impedance_control::bench::swing;
 use impedance_control::linalg::{Cholesky, SmallestEigen, WarmEigen};
-use impedance_control::trajectory::swing;
 use impedance_rbd::{all_terms_with_coriolis, forward_kinematics};
 use impedance_urdf::{load_model, LoadOptions};
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};

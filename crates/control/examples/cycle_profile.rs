@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use impedance_control::trajectory::swing;
+use impedance_control::bench::{swing, CONFIG_TOML};
 use impedance_control::{ControllerConfig, ImpedanceController, Input, Output};
 use impedance_rbd::forward_kinematics;
 use impedance_urdf::{load_model, LoadOptions};
@@ -21,25 +21,7 @@ fn main() {
         &LoadOptions::new("panda_hand_tcp"),
     )
     .expect("panda");
-    let cfg = ControllerConfig::from_toml_str(
-        r#"
-law = "passive"
-projection = "n3"
-[stiffness]
-translational = [4000, 4000, 4000]
-rotational = [300, 300, 300]
-[damping]
-design = "double_diagonalization"
-xi = [0.3, 1.0, 0.3, 0.7, 0.7, 0.7]
-[nullspace]
-stiffness = 10.0
-damping = 1.0
-[reduced_inertia]
-torque_gain = 4.0
-"#,
-        "profile",
-    )
-    .expect("config");
+    let cfg = ControllerConfig::from_toml_str(CONFIG_TOML, "bench").expect("config");
     let mut ctrl = ImpedanceController::new(&model, &cfg).expect("controller");
     let mut data = model.make_data();
     let centre = SVector::<f64, 7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5]);

@@ -11,13 +11,13 @@
 //! DLR-Light-Weight-Arms*, ICRA 2003.
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod config;
 pub mod damping;
 pub mod impedance;
 pub mod linalg;
 pub mod orientation;
 pub mod torque;
-pub mod trajectory;
 
 pub use config::{CartesianLaw, ConfigError, ControllerConfig, Projection, Settings};
 pub use damping::{DampingDesign, DesignError};

@@ -1,8 +1,28 @@
-//! A smooth joint motion for benchmarks and tests: what a 1 kHz control loop
-//! sees of an arm moving at moderate speed, so that the warm-started
-//! decompositions of the controller work as they do on a robot.
+//! What the controller benchmarks run (`impedance bench control` and the
+//! profiling examples), so that they measure the same thing: a smooth joint
+//! motion, as a 1 kHz control loop sees an arm moving at moderate speed (so
+//! that the warm-started decompositions work as they do on a robot), and the
+//! default configuration.
 
 use nalgebra::SVector;
+
+/// The controller configuration of the benchmarks: passive law, N3, double
+/// diagonalization with the paper's per-axis ξ.
+pub const CONFIG_TOML: &str = r#"
+law = "passive"
+projection = "n3"
+[stiffness]
+translational = [4000, 4000, 4000]
+rotational = [300, 300, 300]
+[damping]
+design = "double_diagonalization"
+xi = [0.3, 1.0, 0.3, 0.7, 0.7, 0.7]
+[nullspace]
+stiffness = 10.0
+damping = 1.0
+[reduced_inertia]
+torque_gain = 4.0
+"#;
 
 /// Joint `i` swings by `amplitude` (rad) about `centre[i]` at
 /// `0.3 + 0.05 i` Hz with phase `i` rad. Returns `(q, q̇)` at time `t` (s).
@@ -20,6 +40,11 @@ pub fn swing<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_configuration_parses() {
+        assert!(crate::ControllerConfig::from_toml_str(CONFIG_TOML, "bench").is_ok());
+    }
 
     /// `q̇` is the time derivative of `q` (central difference).
     #[test]
