@@ -7,6 +7,7 @@
 
 mod bench;
 mod exit;
+mod franka;
 mod inspect;
 mod output;
 mod preflight;
@@ -51,6 +52,17 @@ enum Command {
     /// Serve a virtual robot over its native protocol.
     #[command(subcommand)]
     Serve(ServeCommand),
+    /// Run a controller on a robot over its native protocol.
+    #[command(subcommand)]
+    Run(RunCommand),
+}
+
+#[derive(Subcommand, Debug)]
+enum RunCommand {
+    /// The controller on a Franka FR3 (or the virtual one) over FCI
+    /// (protocol version 10) at 1 kHz: the URDF from the robot, gravity left
+    /// to the robot, watchdog, torque and rate limits, smooth stop on Ctrl-C.
+    Franka(franka::RunFrankaArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -69,6 +81,9 @@ enum BenchCommand {
     Control(bench::ControlArgs),
     /// ns per plant step, real-time factor and accuracy of a 10 s run.
     Sim(simulate::BenchSimArgs),
+    /// Round trip of the 1 kHz FCI loop: the client against the virtual FR3
+    /// in real-time mode on loopback.
+    Franka(franka::BenchFrankaArgs),
 }
 
 /// Which robot: a URDF, its end-effector frame and the locked joints.
@@ -99,6 +114,8 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => simulate::run_reproduce(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Serve(ServeCommand::Franka(args)) => serve::run_franka(&args),
+        Command::Run(RunCommand::Franka(args)) => franka::run_franka(&args),
+        Command::Bench(BenchCommand::Franka(args)) => franka::run_bench_franka(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

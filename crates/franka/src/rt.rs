@@ -40,3 +40,37 @@ pub fn fifo_priority(priority: i32) -> Result<(), String> {
         ))
     }
 }
+
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn on_interrupt(_signal: libc::c_int) {
+    // Async-signal-safe: one atomic store.
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Catches SIGINT (Ctrl-C) and SIGTERM: from then on they set the flag that
+/// [`interrupted`] reads instead of ending the process, so that a control
+/// loop can stop the arm smoothly.
+///
+/// # Errors
+/// The system's refusal, in words.
+pub fn catch_interrupts() -> Result<(), String> {
+    let handler = on_interrupt as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    for sig in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: `on_interrupt` is an `extern "C"` function that only
+        // stores to an atomic, which is async-signal-safe.
+        let r = unsafe { libc::signal(sig, handler) };
+        if r == libc::SIG_ERR {
+            return Err(format!(
+                "signal({sig}): {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether SIGINT or SIGTERM arrived since [`catch_interrupts`].
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+}

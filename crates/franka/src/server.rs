@@ -220,6 +220,8 @@ pub struct Server {
     last_dropped: bool,
     rng: u64,
     deadline: Instant,
+    sent_at: Instant,
+    round_trips: Vec<u32>,
     /// States dropped by `--drop`.
     pub dropped: u64,
 }
@@ -257,7 +259,7 @@ impl Server {
             .map_err(io("TCP non-blocking", tcp_addr))?;
         let udp_addr = SocketAddr::new(config.bind, 0);
         let udp = UdpSocket::bind(udp_addr).map_err(io("UDP bind", udp_addr))?;
-        udp.set_nonblocking(config.clock != Clock::Lockstep)
+        udp.set_nonblocking(false)
             .map_err(io("UDP mode", udp_addr))?;
         let out = Vec::with_capacity(urdf.len() + 4 * FRAMER_CAP);
         let robot = VirtualRobot::new(plant);
@@ -279,6 +281,8 @@ impl Server {
             last_sent: 0,
             last_dropped: true,
             deadline: Instant::now(),
+            sent_at: Instant::now(),
+            round_trips: Vec::new(),
             dropped: 0,
         })
     }
@@ -318,10 +322,14 @@ impl Server {
     pub fn step(&mut self) {
         let cmd = if self.config.clock == Clock::Lockstep && self.robot.commanded() {
             self.await_command()
-        } else {
+        } else if self.config.clock == Clock::Lockstep {
             self.wait_tick();
             self.service_tcp();
             self.drain_udp()
+        } else {
+            let c = self.receive_until_tick();
+            self.service_tcp();
+            c.or_else(|| self.drain_udp())
         };
         self.robot.cycle(cmd.as_ref());
         self.queue_move_response();
@@ -335,6 +343,49 @@ impl Server {
         loop {
             self.step();
         }
+    }
+
+    /// Records, from now on, the round trip of every command that answers
+    /// a state (from sending the state to receiving the command), up to
+    /// `capacity` samples (allocated here), in µs. Wall and real-time clocks.
+    pub fn record_round_trips(&mut self, capacity: usize) {
+        self.round_trips = Vec::with_capacity(capacity);
+    }
+
+    /// The round trips recorded, µs.
+    pub fn round_trips(&self) -> &[u32] {
+        &self.round_trips
+    }
+
+    /// Wall and real-time clocks: until this cycle's time, waits on the UDP
+    /// socket for the command that answers the last state (noting its
+    /// round trip), then sleeps the rest of the period.
+    fn receive_until_tick(&mut self) -> Option<RobotCommand> {
+        self.deadline += Duration::from_millis(1);
+        let mut found = None;
+        loop {
+            let now = Instant::now();
+            if now >= self.deadline {
+                if now - self.deadline > Duration::from_millis(20) {
+                    self.deadline = now;
+                }
+                break;
+            }
+            let left = self.deadline - now;
+            if found.is_some() {
+                std::thread::sleep(left);
+                continue;
+            }
+            let _ = self.udp.set_read_timeout(Some(left));
+            if let Ok(Some(c)) = self.recv_datagram() {
+                let rt = self.sent_at.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
+                if self.round_trips.len() < self.round_trips.capacity() {
+                    self.round_trips.push(rt);
+                }
+                found = Some(c);
+            }
+        }
+        found
     }
 
     fn wait_tick(&mut self) {
@@ -398,9 +449,7 @@ impl Server {
 
     /// All datagrams waiting; the one answering the last state.
     fn drain_udp(&mut self) -> Option<RobotCommand> {
-        if self.config.clock == Clock::Lockstep {
-            let _ = self.udp.set_read_timeout(Some(Duration::from_micros(50)));
-        }
+        let _ = self.udp.set_read_timeout(Some(Duration::from_micros(50)));
         let mut found = None;
         for _ in 0..64 {
             match self.recv_datagram() {
@@ -436,6 +485,7 @@ impl Server {
         }
         self.state.encode(&mut self.state_buf);
         self.last_dropped = self.udp.send_to(&self.state_buf, to).is_err();
+        self.sent_at = Instant::now();
     }
 
     // ----- TCP -----

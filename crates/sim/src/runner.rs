@@ -214,20 +214,36 @@ impl Log {
         let f = std::fs::File::create(path).map_err(|e| SimError::io(path, &e))?;
         let mut w = std::io::BufWriter::new(f);
         let io = |e: std::io::Error| SimError::io(path, &e);
-        writeln!(w, "{}", self.columns.join(",")).map_err(io)?;
+        write_csv_header(&mut w, &self.columns).map_err(io)?;
         for r in 0..self.rows {
-            let row = self.row(r);
-            for (i, v) in row.iter().enumerate() {
-                if i > 0 {
-                    w.write_all(b",").map_err(io)?;
-                }
-                write!(w, "{v}").map_err(io)?;
-            }
-            w.write_all(b"\n").map_err(io)?;
+            write_csv_row(&mut w, self.row(r)).map_err(io)?;
         }
         w.flush().map_err(io)?;
         Ok(())
     }
+}
+
+/// Writes the CSV header line of `columns`, as [`Log::write_csv`] does
+/// (for a log written row by row, e.g. a robot driver's).
+///
+/// # Errors
+/// The writer's.
+pub fn write_csv_header(w: &mut impl Write, columns: &[String]) -> std::io::Result<()> {
+    writeln!(w, "{}", columns.join(","))
+}
+
+/// Writes one CSV data line, as [`Log::write_csv`] does.
+///
+/// # Errors
+/// The writer's.
+pub fn write_csv_row(w: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
+    for (i, v) in row.iter().enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{v}")?;
+    }
+    w.write_all(b"\n")
 }
 
 /// Errors and extremes tracked over a run (true signals, at controller ticks).
@@ -626,7 +642,12 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
     }
 }
 
-fn write_json(path: &Path, summary: &Summary) -> Result<(), SimError> {
+/// Writes `summary` as pretty JSON to `path` (through a temporary name, so a
+/// reader never sees half a file), as [`run_scenario`] writes `summary.json`.
+///
+/// # Errors
+/// Serialisation or I/O failures, naming the file.
+pub fn write_summary<S: Serialize>(path: &Path, summary: &S) -> Result<(), SimError> {
     let text = serde_json::to_string_pretty(summary).map_err(|e| SimError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -680,17 +701,17 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
                     let _ = std::fs::remove_file(&tmp);
                     let _ = std::fs::remove_file(&csv);
                     let summary = self.summary(wall, "", Some(&e));
-                    let _ = write_json(&summary_path, &summary);
+                    let _ = write_summary(&summary_path, &summary);
                     return Err(e);
                 }
                 let summary = self.summary(wall, &csv.display().to_string(), None);
-                write_json(&summary_path, &summary)?;
+                write_summary(&summary_path, &summary)?;
                 Ok(summary)
             }
             Err(e) => {
                 let _ = std::fs::remove_file(&csv);
                 let summary = self.summary(0.0, "", Some(&e));
-                write_json(&summary_path, &summary)?;
+                write_summary(&summary_path, &summary)?;
                 Err(e)
             }
         }
