@@ -7,7 +7,8 @@
 //! (RK4, `n` from the stability bound of the plant at its start pose,
 //! a multiple of 3) and the torque loop runs every `n / 3` steps (3 kHz):
 //! `τ_d = τ_J,d + g(q)` (the client's command excludes gravity, the robot
-//! adds it), then (3) `τ_m = τ_d − K_T (τ − τ_d) − K_S τ̇` with the measured
+//! adds it once per command, at the `q` of the state the command answers),
+//! then (3) `τ_m = τ_d − K_T (τ − τ_d) − K_S τ̇` with the measured
 //! joint torque `τ = K (θ − q)`, clamped at `±τ_max`.
 //!
 //! Simulator and controller items used (all public API):
@@ -207,17 +208,23 @@ impl FlexiblePlant {
     }
 
     /// One robot cycle (1 ms) under the client's torque command `tau_j_d`
-    /// (N·m, without gravity): the torque loop (3) on `τ_J,d + g(q)` at
-    /// 3 kHz, the plant (1)–(2) in between. No allocation.
+    /// (N·m, without gravity): the torque loop (3) on `τ_d = τ_J,d + g(q_k)`
+    /// at 3 kHz, the plant (1)–(2) in between. `g` is evaluated once, at the
+    /// cycle's start `q_k` (the `q` of the state the command answers): the
+    /// robot completes the client's command to the `τ_d` a controller that
+    /// includes gravity itself would have sent, which is what its torque
+    /// limit checks. (Re-evaluating `g(q)` at every 3 kHz tick moves a 40 mm
+    /// step response by up to 6.2e-6 m against the in-process simulation,
+    /// where the controller's `g(q_k)` is held for the period.) No allocation.
     ///
     /// # Errors
     /// [`PlantError::Step`] if the integration fails; the state is left at
     /// its last finite value.
     pub fn cycle(&mut self, tau_j_d: &JVec) -> Result<(), PlantError> {
         let per_tick = self.steps_per_cycle / TORQUE_TICKS;
+        let q = self.plant.state.q;
+        let g = *impedance_rbd::gravity(&self.model, &mut self.data, &q);
         for _ in 0..TORQUE_TICKS {
-            let q = self.plant.state.q;
-            let g = *impedance_rbd::gravity(&self.model, &mut self.data, &q);
             let tau_d = tau_j_d + g;
             let tau = self.plant.spring_torque();
             let tau_dot = self.plant.spring_torque_rate();

@@ -253,6 +253,11 @@ impl VirtualRobot {
         self.failure.as_ref()
     }
 
+    /// The errors active now (`current_errors`).
+    pub fn state_errors(&self) -> &ErrorFlags {
+        &self.errors
+    }
+
     /// Whether a motion is running (shown in the state).
     pub fn moving(&self) -> bool {
         matches!(self.mode, Mode::Moving(_))

@@ -122,3 +122,68 @@ fn server_steps_do_not_allocate() {
     assert!(c.commands_received > 900, "{c:?}");
     assert_eq!(info.count_total, 0);
 }
+
+#[test]
+fn client_loop_steps_do_not_allocate() {
+    use impedance_control::AnyFactory;
+    use impedance_franka::run::{self, Flow, FrankaSettings, RunConfig, RunOptions};
+
+    let host = IpAddr::V4(Ipv4Addr::new(127, 0, 0, 49));
+    let mut config = ServerConfig::new(robot_file());
+    config.bind = host;
+    config.clock = Clock::Lockstep;
+    config.patience = Duration::from_secs(2);
+    let mut server = Server::bind(config).expect("binds");
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let served = std::thread::spawn(move || {
+        while !flag.load(Ordering::Relaxed) {
+            server.step();
+        }
+    });
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let sc =
+        impedance_sim::Scenario::load(&root.join("scenarios/franka/steps.toml")).expect("scenario");
+    let cfg = RunConfig {
+        file: root.join("scenarios/franka/no-alloc.toml"),
+        controller: sc.spec.controller.clone(),
+        franka: FrankaSettings {
+            robot: Some(robot_file().display().to_string()),
+            ..FrankaSettings::default()
+        },
+    };
+    let log = std::env::temp_dir().join(format!("impedance-noalloc-{}", std::process::id()));
+    let opts = RunOptions {
+        host,
+        port: impedance_fci::COMMAND_PORT,
+        config: cfg,
+        scenario: Some(sc),
+        duration: None,
+        log_dir: Some(log.clone()),
+        urdf: None,
+        timeout: Duration::from_secs(5),
+    };
+    let mut p =
+        run::prepare::<AnyFactory>(&opts, Arc::new(AtomicBool::new(false))).expect("set-up");
+    p.control
+        .robot
+        .start_torque_control()
+        .expect("torque control");
+    // Set-up cycles outside the measurement.
+    for _ in 0..10 {
+        assert_eq!(p.control.step().expect("step"), Flow::Continue);
+    }
+    // 1500 cycles across the first setpoint step (0.5005 s), events,
+    // logging into the ring, the command path with its limits.
+    let info = allocation_counter::measure(|| {
+        for _ in 0..1500 {
+            std::hint::black_box(p.control.step().expect("step"));
+        }
+    });
+    assert!(p.control.cycles() > 1400, "{} cycles", p.control.cycles());
+    assert!(p.control.trajectory_time() > 0.6);
+    stop.store(true, Ordering::Relaxed);
+    served.join().expect("server");
+    let _ = std::fs::remove_dir_all(&log);
+    assert_eq!(info.count_total, 0);
+}
