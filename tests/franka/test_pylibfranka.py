@@ -4,6 +4,7 @@ Each test runs its own server on its own loopback address. Numbers worth
 reporting are printed (run pytest with -s to see them)."""
 
 import math
+import os
 import socket
 import struct
 import time
@@ -98,10 +99,38 @@ def test_model_gravity_equals_the_simulators(server):
     assert err < 1e-3
 
 
+class realtime_priority:
+    """This thread under SCHED_FIFO (below the server's 80) while inside, where
+    permitted (root here); a no-op elsewhere."""
+
+    def __init__(self, priority=70):
+        self.priority = priority
+        self.old = None
+
+    def __enter__(self):
+        try:
+            self.old = (os.sched_getscheduler(0), os.sched_getparam(0))
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+        except (OSError, AttributeError):
+            self.old = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.old is not None:
+            os.sched_setscheduler(0, self.old[0], self.old[1])
+
+
 def test_joint_pd_in_torque_control_reaches_the_target(server):
-    server("127.0.0.14")
+    # The wall clock is kept (this checks the real-time path, where a late
+    # command is a missed one), but on a loaded machine a normal-priority
+    # server or client can be starved for tens of ms and the robot's
+    # communication reflex ends the motion (ControlException). So the server
+    # runs with --realtime (SCHED_FIFO 80 and locked memory) and the
+    # client's loop under SCHED_FIFO 70: both then preempt the builds.
+    server("127.0.0.14", "--realtime")
     robot = pf.Robot("127.0.0.14", IGNORE)
-    st, target = pd_run(robot)
+    with realtime_priority():
+        st, target = pd_run(robot)
     err = np.abs(target - np.array(st.q)).max()
     rate = st.control_command_success_rate
     print(f"\nPD: final error {err:.2e} rad, control_command_success_rate {rate:.3f}")

@@ -381,7 +381,7 @@ impl RunConfig {
         if let Some(t) = &f.torque_limit {
             nonneg("franka.torque_limit", t)?;
         }
-        if !(f.torque_rate_limit > 0.0) {
+        if f.torque_rate_limit.is_nan() || f.torque_rate_limit <= 0.0 {
             return Err(err(
                 "franka.torque_rate_limit",
                 format!("must be positive (inf: off), found {}", f.torque_rate_limit),

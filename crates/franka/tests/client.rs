@@ -168,9 +168,8 @@ fn lockstep_steps_equal_the_in_process_simulation() {
     assert!(rows.len() >= sim.log.rows(), "{} rows", rows.len());
     let mut worst: f64 = 0.0;
     let mut at_t = 0.0;
-    for r in 0..sim.log.rows() {
+    for (r, b) in rows.iter().enumerate().take(sim.log.rows()) {
         let a = sim.log.row(r);
-        let b = &rows[r];
         assert!(
             (a[0] - b[0]).abs() < 1e-9,
             "row {r}: t {} vs {}",
