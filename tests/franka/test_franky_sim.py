@@ -27,7 +27,7 @@ import pytest
 from conftest import ROOT, binary
 
 HOST = "127.0.0.27"
-CONFIG = ROOT / "scenarios" / "franka" / "impedance.toml"
+CONFIG = ROOT / "controllers" / "fr3-impedance.toml"
 STEPS = ROOT / "scenarios" / "franka" / "steps.toml"
 ROBOT = ROOT / "robots" / "fr3" / "fr3.toml"
 STEP = 0.04  # m

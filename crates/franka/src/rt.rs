@@ -74,3 +74,23 @@ pub fn catch_interrupts() -> Result<(), String> {
 pub fn interrupted() -> bool {
     INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
 }
+
+/// Waits until `fd` is readable or `timeout` has passed (`ppoll`, whose
+/// timeout is a high-resolution timer: a socket's `SO_RCVTIMEO` rounds up
+/// to the kernel's tick, several ms). Returns whether it is readable; an
+/// error counts as readable, so that the caller's read reports it.
+pub fn wait_readable(fd: std::os::fd::RawFd, timeout: std::time::Duration) -> bool {
+    let mut pfd = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs().min(i64::MAX as u64) as libc::time_t,
+        tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+    };
+    // SAFETY: `pfd` and `ts` live on the stack for the duration of the
+    // call; one descriptor; no signal mask.
+    let r = unsafe { libc::ppoll(&mut pfd, 1, &ts, std::ptr::null()) };
+    r != 0
+}

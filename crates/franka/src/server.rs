@@ -3,10 +3,13 @@
 //! buffer allocated before the loop.
 //!
 //! One robot cycle ([`Server::step`]):
-//! 1. wait for the cycle's time ([`Clock`]);
+//! 1. wait for the cycle's time ([`Clock`]), meanwhile receiving the
+//!    command that answers the last state sent (same `message_id`, from
+//!    the client's address; `ppoll` on the non-blocking socket, a
+//!    high-resolution wait), its round trip noted when asked for
+//!    ([`Server::record_round_trips`]);
 //! 2. serve TCP: accept a client, read requests, answer them;
-//! 3. take the command that answers the last state sent (same
-//!    `message_id`, from the client's address), if it arrived;
+//! 3. take that command, if it arrived in time;
 //! 4. run the robot one cycle ([`VirtualRobot::cycle`]);
 //! 5. send the Move responses that the cycle produced (TCP first, so that a
 //!    client that sees the motion end in the state finds the answer);
@@ -23,6 +26,7 @@
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::{IpAddr, SocketAddr, TcpListener, TcpStream, UdpSocket};
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -259,7 +263,7 @@ impl Server {
             .map_err(io("TCP non-blocking", tcp_addr))?;
         let udp_addr = SocketAddr::new(config.bind, 0);
         let udp = UdpSocket::bind(udp_addr).map_err(io("UDP bind", udp_addr))?;
-        udp.set_nonblocking(false)
+        udp.set_nonblocking(config.clock != Clock::Lockstep)
             .map_err(io("UDP mode", udp_addr))?;
         let out = Vec::with_capacity(urdf.len() + 4 * FRAMER_CAP);
         let robot = VirtualRobot::new(plant);
@@ -329,7 +333,7 @@ impl Server {
         } else {
             let c = self.receive_until_tick();
             self.service_tcp();
-            c.or_else(|| self.drain_udp())
+            c
         };
         self.robot.cycle(cmd.as_ref());
         self.queue_move_response();
@@ -376,13 +380,25 @@ impl Server {
                 std::thread::sleep(left);
                 continue;
             }
-            let _ = self.udp.set_read_timeout(Some(left));
-            if let Ok(Some(c)) = self.recv_datagram() {
-                let rt = self.sent_at.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
-                if self.round_trips.len() < self.round_trips.capacity() {
-                    self.round_trips.push(rt);
+            if !rt::wait_readable(self.udp.as_raw_fd(), left) {
+                continue;
+            }
+            let arrived = Instant::now();
+            // Non-blocking: every datagram waiting, the matching one kept.
+            for _ in 0..64 {
+                match self.recv_datagram() {
+                    Ok(Some(c)) => {
+                        let us = (arrived - self.sent_at)
+                            .as_micros()
+                            .min(u128::from(u32::MAX));
+                        if self.round_trips.len() < self.round_trips.capacity() {
+                            self.round_trips.push(us as u32);
+                        }
+                        found = Some(c);
+                    }
+                    Ok(None) => {}
+                    Err(()) => break,
                 }
-                found = Some(c);
             }
         }
         found
@@ -449,7 +465,9 @@ impl Server {
 
     /// All datagrams waiting; the one answering the last state.
     fn drain_udp(&mut self) -> Option<RobotCommand> {
-        let _ = self.udp.set_read_timeout(Some(Duration::from_micros(50)));
+        if self.config.clock == Clock::Lockstep {
+            let _ = self.udp.set_read_timeout(Some(Duration::from_micros(50)));
+        }
         let mut found = None;
         for _ in 0..64 {
             match self.recv_datagram() {

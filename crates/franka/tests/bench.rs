@@ -1,0 +1,25 @@
+//! `bench franka` end to end, briefly: the figures are there and ordered
+//! (speed itself is the benchmark's business, not a test's).
+
+use std::net::{IpAddr, Ipv4Addr};
+use std::path::PathBuf;
+
+#[test]
+fn a_short_bench_reports_ordered_round_trips_for_every_cycle() {
+    let robot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/fr3/fr3.toml");
+    let r = impedance_franka::bench::bench_franka(
+        &robot,
+        IpAddr::V4(Ipv4Addr::new(127, 0, 0, 50)),
+        1.0,
+    )
+    .expect("the bench runs");
+    println!("{r:?}");
+    let t = r.round_trip_us;
+    assert!(r.cycles >= 900, "{r:?}");
+    assert!(r.missed_cycles < r.cycles);
+    assert!(
+        t.p50 > 0.0 && t.p50 <= t.p99 && t.p99 <= t.p999 && t.p999 <= t.max,
+        "{t:?}"
+    );
+    assert!(r.client_cycle_ns > 0);
+}
