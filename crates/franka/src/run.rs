@@ -628,6 +628,8 @@ struct Watchdog {
     states: u64,
     missed: u64,
     min_rate: f64,
+    /// The robot's `control_command_success_rate` in the last state of the motion.
+    robot_rate: f64,
 }
 
 impl Watchdog {
@@ -642,6 +644,7 @@ impl Watchdog {
             states: 0,
             missed: 0,
             min_rate: 1.0,
+            robot_rate: 0.0,
         }
     }
 
@@ -798,8 +801,9 @@ impl<C: Controller<DOF>> ControlLoop<C> {
             return RunError::Communication {
                 message: format!(
                     "the robot stopped the motion with communication_constraints_violation \
-                     (robot success rate {:.3}, this client's {:.3} over the last 100 states){status}",
-                    st.control_command_success_rate,
+                     (its success rate {:.3} in the last state of the motion; states seen by this \
+                     client over the last 100: {:.3}){status}",
+                    self.watchdog.robot_rate,
                     self.watchdog.rate()
                 ),
             };
@@ -838,6 +842,7 @@ impl<C: Controller<DOF>> ControlLoop<C> {
             .robot
             .read(&mut self.input, self.settings.wrench_estimate);
         self.watchdog.record(missed, &self.settings);
+        self.watchdog.robot_rate = f64::from(self.robot.state().control_command_success_rate);
         if self.watchdog.misses > self.settings.max_missed {
             return Err(RunError::Communication {
                 message: format!(
@@ -1397,7 +1402,7 @@ impl<C: Controller<DOF>> ControlLoop<C> {
             0.0
         };
         f.min_window_success_rate = w.min_rate;
-        f.robot_success_rate = f64::from(st.control_command_success_rate);
+        f.robot_success_rate = w.robot_rate;
         f.held_cycles = self.stats.held_cycles;
         f.commands = c.sent;
         f.nonfinite_commands = c.nonfinite;
@@ -1473,15 +1478,20 @@ where
     };
     let start = Instant::now();
     let realtime = control.settings.realtime;
-    let started = control.robot.start_torque_control();
-    let (mut control, result, fifo) = match started {
-        Err(e) => (control, Err(RunError::from(e)), false),
-        Ok(()) => {
-            control.last_state = Instant::now();
+    let (mut control, result, fifo) = {
+        {
+            // The motion starts in the loop's own thread, once it has its
+            // priority: the first command follows the first state of the
+            // motion at once (the robot counts missing commands from its
+            // 20th state on).
             let handle = std::thread::Builder::new()
                 .name("franka-1khz".into())
                 .spawn(move || {
                     let fifo = realtime && rt::fifo_priority(rt::FIFO_PRIORITY).is_ok();
+                    if let Err(e) = control.robot.start_torque_control() {
+                        return (control, Err(RunError::from(e)), fifo);
+                    }
+                    control.last_state = Instant::now();
                     let r = loop {
                         match control.step() {
                             Ok(Flow::Continue) => {}

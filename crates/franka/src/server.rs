@@ -4,10 +4,10 @@
 //!
 //! One robot cycle ([`Server::step`]):
 //! 1. wait for the cycle's time ([`Clock`]), meanwhile receiving the
-//!    command that answers the last state sent (same `message_id`, from
-//!    the client's address; `ppoll` on the non-blocking socket, a
-//!    high-resolution wait), its round trip noted when asked for
-//!    ([`Server::record_round_trips`]);
+//!    commands that answer the last state sent (same `message_id`, from
+//!    the client's address; the last one that arrives is used; `ppoll` on the
+//!    non-blocking socket, a high-resolution wait), the round trip of the first
+//!    noted when asked for ([`Server::record_round_trips`]);
 //! 2. serve TCP: accept a client, read requests, answer them;
 //! 3. take that command, if it arrived in time;
 //! 4. run the robot one cycle ([`VirtualRobot::cycle`]);
@@ -361,9 +361,9 @@ impl Server {
         &self.round_trips
     }
 
-    /// Wall and real-time clocks: until this cycle's time, waits on the UDP
-    /// socket for the command that answers the last state (noting its
-    /// round trip), then sleeps the rest of the period.
+    /// Wall and real-time clocks: until this cycle's time, reads every
+    /// datagram on the UDP socket; the last command that answers the last
+    /// state is the one used (the round trip is noted for the first).
     fn receive_until_tick(&mut self) -> Option<RobotCommand> {
         self.deadline += Duration::from_millis(1);
         let mut found = None;
@@ -376,10 +376,6 @@ impl Server {
                 break;
             }
             let left = self.deadline - now;
-            if found.is_some() {
-                std::thread::sleep(left);
-                continue;
-            }
             if !rt::wait_readable(self.udp.as_raw_fd(), left) {
                 continue;
             }
@@ -391,7 +387,7 @@ impl Server {
                         let us = (arrived - self.sent_at)
                             .as_micros()
                             .min(u128::from(u32::MAX));
-                        if self.round_trips.len() < self.round_trips.capacity() {
+                        if found.is_none() && self.round_trips.len() < self.round_trips.capacity() {
                             self.round_trips.push(us as u32);
                         }
                         found = Some(c);
