@@ -109,6 +109,45 @@ pub enum ConfigError {
     },
 }
 
+impl ConfigError {
+    /// The dotted key the error is about (`damping.xi[1]`, `stiffness.zeta`),
+    /// where the error names one; a TOML syntax error names none.
+    pub fn key(&self) -> Option<String> {
+        match self {
+            ConfigError::Toml { message, .. } => toml_error_key(message),
+            ConfigError::Length { key, .. }
+            | ConfigError::NonFinite { key }
+            | ConfigError::NotPositiveDefinite { key, .. }
+            | ConfigError::Invalid { key, .. } => Some((*key).to_string()),
+            ConfigError::XiOutOfRange { axis, .. } => Some(format!("damping.xi[{axis}]")),
+        }
+    }
+}
+
+/// The key a TOML deserialisation message names: the table path of its
+/// ``in `a.b` `` line, followed by the field of an ``unknown field `x` `` or
+/// ``missing field `x` `` (`a.b.x`); the field alone where the message has
+/// no path (text parsed with its line numbers). `None` for a message that
+/// names no key (a syntax error).
+pub fn toml_error_key(message: &str) -> Option<String> {
+    fn quoted_after<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
+        let rest = &message[message.find(prefix)? + prefix.len()..];
+        Some(&rest[..rest.find('`')?])
+    }
+    let path = message
+        .lines()
+        .rev()
+        .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')));
+    let field = quoted_after(message, "unknown field `")
+        .or_else(|| quoted_after(message, "missing field `"));
+    match (path, field) {
+        (Some(p), Some(f)) if !p.is_empty() => Some(format!("{p}.{f}")),
+        (_, Some(f)) => Some(f.to_string()),
+        (Some(p), None) if !p.is_empty() => Some(p.to_string()),
+        _ => None,
+    }
+}
+
 impl From<DesignError> for ConfigError {
     /// A design's refusal as a configuration error: a ξ out of the design's
     /// range names `damping.xi[axis]`; anything else names `damping`.

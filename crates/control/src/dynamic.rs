@@ -14,7 +14,7 @@ use std::path::Path;
 
 use impedance_rbd::{
     coriolis_matrix, crba, ee_jacobian, ee_jdot_qd, forward_dynamics, gravity, linalg::Cholesky,
-    nonlinear_effects, rnea, Data, Model, OpSpace, Placement,
+    nonlinear_effects, rnea, Data, JointLimits, Model, OpSpace, Placement,
 };
 use impedance_urdf::{load_chain, LoadOptions, LoadedChain};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
@@ -26,7 +26,7 @@ use crate::damping::DampingDesign;
 use crate::dof::MAX_DOF;
 use crate::factory::{AnyCommand, AnyController, AnyFactory, BuildContext, ControllerFactory};
 use crate::impedance::ImpedanceCommand;
-use crate::robot::{load_robot, robot_dof, RobotError};
+use crate::robot::{load_robot, robot_dof, Robot, RobotError, RobotParams};
 
 /// What the runtime-DOF types refuse.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -61,6 +61,19 @@ pub enum DynError {
     /// The controller configuration or a command.
     #[error(transparent)]
     Config(#[from] ConfigError),
+}
+
+impl DynError {
+    /// The argument or dotted configuration key the error is about, where
+    /// it names one (`q`, `damping.xi[1]`, `joints.stiffness[2]`).
+    pub fn key(&self) -> Option<String> {
+        match self {
+            DynError::Length { what, .. } => Some((*what).to_string()),
+            DynError::Robot(e) => e.key(),
+            DynError::Config(e) => e.key(),
+            DynError::Dof { .. } | DynError::Singular { .. } => None,
+        }
+    }
 }
 
 fn dof_message(n: usize) -> String {
@@ -196,6 +209,18 @@ impl DynModel {
     /// The joint names, base to tip.
     pub fn joint_names(&self) -> &[String] {
         crate::dof_match!(&self.0, ModelInner, s => s.model.joint_names())
+    }
+
+    /// The joint limits of the URDF, base to tip: position (rad or m;
+    /// infinite for a continuous joint), velocity (rad/s or m/s) and effort
+    /// (N·m or N; infinite where not given).
+    pub fn limits(&self) -> &[JointLimits] {
+        crate::dof_match!(&self.0, ModelInner, s => &s.model.limits()[..])
+    }
+
+    /// The name of the end-effector frame.
+    pub fn ee_frame_name(&self) -> &str {
+        crate::dof_match!(&self.0, ModelInner, s => s.model.ee_frame_name())
     }
 
     /// Joint-space inertia `M(q)` (N×N, kg·m²).
@@ -375,12 +400,185 @@ fn lambda<const N: usize>(
     Ok(j)
 }
 
-/// A controller with its input and output buffers.
+crate::dof_enum!(
+    #[derive(Clone, Debug)]
+    enum RobotInner of Robot
+);
+
+/// A robot file loaded for 1 to [`MAX_DOF`] joints behind one type: the
+/// rigid-body model of its URDF chain, its flexible-joint and drive
+/// parameters ([`RobotParams`]) and its start pose, on slices (base to tip,
+/// link-side units).
+#[derive(Clone, Debug)]
+pub struct DynRobot(RobotInner);
+
+impl DynRobot {
+    /// Loads a robot file (the number of joints is read from it).
+    ///
+    /// # Errors
+    /// The robot file's and the URDF's errors (naming the file and key),
+    /// [`DynError::Dof`].
+    pub fn load(robot_file: &Path) -> Result<Self, DynError> {
+        let dof = robot_dof(robot_file)?;
+        crate::dof_build!(dof, RobotInner, N => load_robot::<N>(robot_file).map_err(DynError::from),
+            otherwise => Err(DynError::Dof { found: dof }))
+        .map(DynRobot)
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        crate::dof_match!(&self.0, RobotInner, r => r.q0.len())
+    }
+
+    /// The robot's name.
+    pub fn name(&self) -> &str {
+        crate::dof_match!(&self.0, RobotInner, r => &r.name)
+    }
+
+    /// The robot file.
+    pub fn file(&self) -> &Path {
+        crate::dof_match!(&self.0, RobotInner, r => &r.file)
+    }
+
+    /// The URDF the robot file names.
+    pub fn urdf(&self) -> &Path {
+        crate::dof_match!(&self.0, RobotInner, r => &r.urdf)
+    }
+
+    /// The rigid-body model of the links (end effector: the robot file's
+    /// `ee_frame`), with a workspace of its own.
+    pub fn model(&self) -> DynModel {
+        crate::dof_match!(&self.0, RobotInner, r => DynModel::from(r.model.clone()))
+    }
+
+    /// The start pose of the robot file, rad.
+    pub fn q0(&self) -> &[f64] {
+        crate::dof_match!(&self.0, RobotInner, r => r.q0.as_slice())
+    }
+
+    /// One of the per-joint parameters, by its robot-file name:
+    /// `motor_inertia` (`B`, kg·m²), `stiffness` (`K`, N·m/rad), `damping`
+    /// (`D`, N·m·s/rad), `coulomb` (N·m), `viscous` (N·m·s/rad), `tau_max`
+    /// (N·m), `velocity_max` (rad/s), `k_t` (`K_T` of (3)), `k_s` (`K_S` of
+    /// (3), s); `None` for another name.
+    pub fn joint_parameter(&self, name: &str) -> Option<&[f64]> {
+        crate::dof_match!(&self.0, RobotInner, r => {
+            let p = &r.params;
+            Some(match name {
+                "motor_inertia" => p.b.as_slice(),
+                "stiffness" => p.k.as_slice(),
+                "damping" => p.d.as_slice(),
+                "coulomb" => p.coulomb.as_slice(),
+                "viscous" => p.viscous.as_slice(),
+                "tau_max" => p.tau_max.as_slice(),
+                "velocity_max" => p.qd_max.as_slice(),
+                "k_t" => p.k_t.as_slice(),
+                "k_s" => p.k_s.as_slice(),
+                _ => return None,
+            })
+        })
+    }
+
+    /// The names [`DynRobot::joint_parameter`] knows.
+    pub const JOINT_PARAMETERS: [&'static str; 9] = [
+        "motor_inertia",
+        "stiffness",
+        "damping",
+        "coulomb",
+        "viscous",
+        "tau_max",
+        "velocity_max",
+        "k_t",
+        "k_s",
+    ];
+
+    /// Velocity scale `ε` of the smoothed sign of the motor friction, rad/s.
+    pub fn friction_smoothing(&self) -> f64 {
+        crate::dof_match!(&self.0, RobotInner, r => r.params.friction_eps)
+    }
+}
+
+/// A controller with its input and output buffers, the model it was built
+/// on (for [`DynController::hold`]), its period and the last time stamp.
 #[derive(Clone, Debug)]
 pub struct ControllerState<const N: usize> {
     controller: AnyController<N>,
     input: Input<N>,
     output: Output<N>,
+    model: Model<N>,
+    period: f64,
+    last_t: Option<f64>,
+}
+
+macro_rules! controller_from {
+    ($($n:literal $v:ident),*) => {$(
+        impl From<ControllerState<$n>> for DynController {
+            fn from(state: ControllerState<$n>) -> Self {
+                DynController(ControllerInner::$v(Box::new(state)))
+            }
+        }
+    )*};
+}
+controller_from!(1 D1, 2 D2, 3 D3, 4 D4, 5 D5, 6 D6, 7 D7, 8 D8, 9 D9, 10 D10, 11 D11, 12 D12);
+
+/// The parameters of links driven without a flexible-joint or motor model:
+/// no motor inertia, no torque loop; the ratings are the URDF's limits.
+fn rigid_params<const N: usize>(model: &Model<N>) -> RobotParams<N> {
+    let limits = model.limits();
+    RobotParams {
+        b: SVector::zeros(),
+        k: SVector::zeros(),
+        d: SVector::zeros(),
+        coulomb: SVector::zeros(),
+        viscous: SVector::zeros(),
+        friction_eps: 1.0,
+        k_t: SVector::zeros(),
+        k_s: SVector::zeros(),
+        tau_max: SVector::from_fn(|i, _| limits[i].effort),
+        qd_max: SVector::from_fn(|i, _| limits[i].velocity),
+    }
+}
+
+/// `config` with `type = "impedance"` where it has no `type`.
+fn with_type(config: &toml::Value) -> toml::Value {
+    let mut config = config.clone();
+    if let Some(t) = config.as_table_mut() {
+        t.entry("type")
+            .or_insert_with(|| toml::Value::String("impedance".into()));
+    }
+    config
+}
+
+/// Builds the controller of `config` (with its `type`) for `model`, the
+/// setpoint at the end-effector pose at `q0`.
+fn build_state<const N: usize>(
+    model: &Model<N>,
+    params: &RobotParams<N>,
+    torque_loop: bool,
+    q0: &SVector<f64, N>,
+    config: &toml::Value,
+) -> Result<ControllerState<N>, DynError> {
+    let ctx = BuildContext {
+        model,
+        robot: params,
+        torque_loop,
+        period: DEFAULT_PERIOD,
+    };
+    let controller = <AnyFactory as ControllerFactory<N>>::build(&ctx, config)?;
+    let period = config
+        .get("period")
+        .and_then(|p| p.as_float().or_else(|| p.as_integer().map(|i| i as f64)))
+        .unwrap_or(DEFAULT_PERIOD);
+    let mut input = Input::hold(*q0, SVector::zeros(), Placement::identity());
+    input.x_d = ee_pose_at(model, q0);
+    Ok(ControllerState {
+        controller,
+        input,
+        output: Output::default(),
+        model: model.clone(),
+        period,
+        last_t: None,
+    })
 }
 
 crate::dof_enum!(
@@ -411,27 +609,36 @@ impl DynController {
     /// The robot file's errors, [`DynError::Dof`], and the configuration's
     /// (naming the key).
     pub fn from_toml_value(robot_file: &Path, config: &toml::Value) -> Result<Self, DynError> {
-        let mut config = config.clone();
-        if let Some(t) = config.as_table_mut() {
-            t.entry("type")
-                .or_insert_with(|| toml::Value::String("impedance".into()));
-        }
-        let dof = robot_dof(robot_file)?;
-        crate::dof_build!(dof, ControllerInner, N => {
-            load_robot::<N>(robot_file).map_err(DynError::from).and_then(|robot| {
-                let ctx = BuildContext {
-                    model: &robot.model,
-                    robot: &robot.params,
-                    torque_loop: true,
-                    period: DEFAULT_PERIOD,
-                };
-                let controller = <AnyFactory as ControllerFactory<N>>::build(&ctx, &config)?;
-                let mut input = Input::hold(robot.q0, SVector::zeros(), Placement::identity());
-                input.x_d = ee_pose_at(&robot.model, &robot.q0);
-                Ok(ControllerState { controller, input, output: Output::default() })
-            })
-        }, otherwise => Err(DynError::Dof { found: dof }))
-        .map(DynController)
+        Self::for_robot(&DynRobot::load(robot_file)?, config)
+    }
+
+    /// Builds the controller of the TOML table `config` for a loaded robot
+    /// file: its model, its `B` and `K_T` with the joint torque loop in
+    /// place; the setpoint at the end-effector pose of its start pose.
+    ///
+    /// # Errors
+    /// The configuration's errors (naming the key).
+    pub fn for_robot(robot: &DynRobot, config: &toml::Value) -> Result<Self, DynError> {
+        let config = with_type(config);
+        crate::dof_match!(&robot.0, RobotInner, r => {
+            build_state(&r.model, &r.params, true, &r.q0, &config).map(DynController::from)
+        })
+    }
+
+    /// Builds the controller of the TOML table `config` for a rigid-body
+    /// model alone: no motor inertia and no torque loop, so `M̄ = M` unless
+    /// the table's `[reduced_inertia]` gives `B` and `K_T` (4); the setpoint
+    /// at the end-effector pose at `q = 0`.
+    ///
+    /// # Errors
+    /// The configuration's errors (naming the key).
+    pub fn for_model(model: &DynModel, config: &toml::Value) -> Result<Self, DynError> {
+        let config = with_type(config);
+        crate::dof_match!(&model.0, ModelInner, s => {
+            let q0 = SVector::zeros();
+            build_state(&s.model, &rigid_params(&s.model), false, &q0, &config)
+                .map(DynController::from)
+        })
     }
 
     /// As [`DynController::from_toml_value`] from TOML text.
@@ -463,8 +670,15 @@ impl DynController {
         crate::dof_match!(&self.0, ControllerInner, s => s.controller.type_name())
     }
 
-    /// Forgets the run-time state and prepares the first cycle at `(q, q̇)`
-    /// (rad, rad/s).
+    /// The controller period: the configuration's `period` or
+    /// [`DEFAULT_PERIOD`], s.
+    pub fn period(&self) -> f64 {
+        crate::dof_match!(&self.0, ControllerInner, s => s.period)
+    }
+
+    /// Forgets the run-time state (and the last time stamp of
+    /// [`DynController::update_stamped`]) and prepares the first cycle at
+    /// `(q, q̇)` (rad, rad/s). The setpoint is kept.
     ///
     /// # Errors
     /// [`DynError::Length`].
@@ -472,7 +686,38 @@ impl DynController {
         crate::dof_match!(&mut self.0, ControllerInner, s => {
             let (q, qd) = (vector("q", q)?, vector("qd", qd)?);
             s.controller.reset(&q, &qd);
+            s.last_t = None;
             Ok(())
+        })
+    }
+
+    /// Sets the setpoint to the end-effector pose (world frame) at `q`
+    /// (rad), at rest: zero twist and acceleration.
+    ///
+    /// # Errors
+    /// [`DynError::Length`].
+    pub fn hold(&mut self, q: &[f64]) -> Result<(), DynError> {
+        crate::dof_match!(&mut self.0, ControllerInner, s => {
+            let q = vector("q", q)?;
+            s.input.x_d = ee_pose_at(&s.model, &q);
+            s.input.v_d = Vector6::zeros();
+            s.input.a_d = Vector6::zeros();
+            Ok(())
+        })
+    }
+
+    /// The setpoint pose: position (m) and rotation (3×3 row-major), world
+    /// frame.
+    pub fn setpoint(&self) -> ([f64; 3], [f64; 9]) {
+        crate::dof_match!(&self.0, ControllerInner, s => {
+            let x = &s.input.x_d;
+            let mut rotation = [0.0; 9];
+            for r in 0..3 {
+                for c in 0..3 {
+                    rotation[3 * r + c] = x.rot[(r, c)];
+                }
+            }
+            ([x.trans.x, x.trans.y, x.trans.z], rotation)
         })
     }
 
@@ -539,6 +784,41 @@ impl DynController {
             tau_d.copy_from_slice(s.output.tau_d.as_slice());
             Ok(())
         })
+    }
+
+    /// [`DynController::update`] with the period measured from the time
+    /// stamps: `t` (s) or, without one, the last time stamp plus
+    /// [`DynController::period`] (0 at the first cycle); `dt` is the time
+    /// since the last cycle, the configured period at the first cycle after
+    /// a reset or for a time stamp that does not advance. Without `tau`
+    /// the measured joint torque is zero (the impedance controller and the
+    /// gravity PD do not use it). No allocation.
+    ///
+    /// # Errors
+    /// [`DynError::Length`] (nothing is computed then, and the time stamp
+    /// is not taken).
+    #[allow(clippy::too_many_arguments)] // the measured signals of one cycle
+    pub fn update_stamped(
+        &mut self,
+        t: Option<f64>,
+        q: &[f64],
+        qd: &[f64],
+        tau: Option<&[f64]>,
+        wrench: Option<&[f64]>,
+        tau_d: &mut [f64],
+    ) -> Result<(), DynError> {
+        let (period, last) = crate::dof_match!(&self.0, ControllerInner, s => (s.period, s.last_t));
+        let t = t.unwrap_or_else(|| last.map_or(0.0, |l| l + period));
+        let dt = match last {
+            Some(l) if t > l => t - l,
+            _ => -1.0,
+        };
+        const ZEROS: [f64; MAX_DOF] = [0.0; MAX_DOF];
+        let n = self.dof();
+        let tau = tau.unwrap_or(&ZEROS[..n]);
+        self.update(t, dt, q, qd, tau, wrench, tau_d)?;
+        crate::dof_match!(&mut self.0, ControllerInner, s => s.last_t = Some(t));
+        Ok(())
     }
 
     /// The diagnostics of the last cycle.

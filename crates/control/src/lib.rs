@@ -38,7 +38,7 @@ pub use config::{CartesianLaw, ConfigError, ControllerConfig, Projection, Settin
 pub use controller::{Controller, Diagnostics, Input, Output};
 pub use damping::{DampingDesign, DesignError};
 pub use dof::MAX_DOF;
-pub use dynamic::{DofVisitor, DynController, DynError, DynModel};
+pub use dynamic::{DofVisitor, DynController, DynError, DynModel, DynRobot};
 pub use factory::{
     AnyCommand, AnyController, AnyFactory, BuildContext, ControllerFactory, GravityPdFactory,
     ImpedanceFactory,

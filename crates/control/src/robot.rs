@@ -77,6 +77,26 @@ pub enum RobotError {
 }
 
 impl RobotError {
+    /// The dotted key the error is about (`joints.stiffness[2]`), where it
+    /// names one.
+    pub fn key(&self) -> Option<String> {
+        match self {
+            RobotError::Invalid { key, .. } => Some(key.clone()),
+            RobotError::Toml { message, .. } => crate::config::toml_error_key(message),
+            RobotError::Io { .. } | RobotError::Urdf(_) => None,
+        }
+    }
+
+    /// The file the error is about, where it names one.
+    pub fn file(&self) -> Option<&str> {
+        match self {
+            RobotError::Io { path: file, .. }
+            | RobotError::Toml { file, .. }
+            | RobotError::Invalid { file, .. } => Some(file),
+            RobotError::Urdf(_) => None,
+        }
+    }
+
     /// A [`RobotError::Invalid`] for `file`, `key`.
     pub fn invalid(file: &str, key: impl Into<String>, message: impl Into<String>) -> Self {
         RobotError::Invalid {

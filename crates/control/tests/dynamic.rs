@@ -9,7 +9,7 @@ mod common;
 use common::repo;
 use impedance_control::robot::load_robot;
 use impedance_control::{
-    BuildContext, Controller, ControllerFactory, DynController, DynError, DynModel,
+    BuildContext, Controller, ControllerFactory, DynController, DynError, DynModel, DynRobot,
     ImpedanceFactory, Input, Output,
 };
 use impedance_urdf::{load_model, LoadOptions};
@@ -235,8 +235,274 @@ fn a_cycle_on_slices_does_not_allocate() {
                 &mut tau_d,
             )
             .expect("update");
+            c.update_stamped(None, q.as_slice(), &[0.0; 7], None, None, &mut tau_d)
+                .expect("stamped");
         }
     });
     assert_eq!(info.count_total, 0);
     assert!(tau_d.iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn the_model_s_limits_are_the_urdf_s() {
+    let text = std::fs::read_to_string(repo("fixtures/lwr.json")).expect("fixture");
+    let fixture: Value = serde_json::from_str(&text).expect("JSON");
+    let model =
+        DynModel::load(&repo("robots/lwr/lwr.urdf"), &LoadOptions::new("lwr_tcp")).expect("loads");
+    let limits = model.limits();
+    let lim = &fixture["joint_limits"];
+    assert_eq!(limits.len(), 7);
+    for (i, l) in limits.iter().enumerate() {
+        assert!((l.lower - lim["lower"][i].as_f64().expect("lower")).abs() < 1e-12);
+        assert!((l.upper - lim["upper"][i].as_f64().expect("upper")).abs() < 1e-12);
+        assert_eq!(l.effort, lim["effort"][i].as_f64().expect("effort"));
+    }
+    assert_eq!(model.ee_frame_name(), "lwr_tcp");
+}
+
+/// The robot file's own numbers, read with the TOML parser.
+fn robot_file_values(key: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(repo("robots/lwr/lwr.toml")).expect("robot file");
+    let table: toml::Table = text.parse().expect("TOML");
+    let (section, name) = key.split_once('.').expect("dotted");
+    table[section][name]
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|v| {
+            v.as_float()
+                .or(v.as_integer().map(|i| i as f64))
+                .expect("number")
+        })
+        .collect()
+}
+
+#[test]
+fn a_robot_on_slices_has_the_robot_file_s_parameters() {
+    let robot = DynRobot::load(&repo("robots/lwr/lwr.toml")).expect("loads");
+    assert_eq!((robot.dof(), robot.name()), (7, "lwr"));
+    let q0: Vec<f64> = robot_file_values("initial.q_deg")
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
+    assert_eq!(robot.q0(), &q0[..]);
+    for (name, key) in [
+        ("motor_inertia", "joints.motor_inertia"),
+        ("stiffness", "joints.stiffness"),
+        ("damping", "joints.damping"),
+        ("tau_max", "joints.tau_max"),
+        ("k_t", "torque_loop.k_t"),
+        ("k_s", "torque_loop.k_s"),
+    ] {
+        assert_eq!(
+            robot.joint_parameter(name).expect(name),
+            &robot_file_values(key)[..]
+        );
+    }
+    let vmax: Vec<f64> = robot_file_values("joints.velocity_max_deg")
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
+    let got = robot.joint_parameter("velocity_max").expect("velocity");
+    assert!(got.iter().zip(&vmax).all(|(a, b)| (a - b).abs() < 1e-12));
+    assert!(robot.joint_parameter("gear_ratio").is_none());
+    for name in DynRobot::JOINT_PARAMETERS {
+        assert_eq!(robot.joint_parameter(name).expect(name).len(), 7);
+    }
+    let mut model = robot.model();
+    assert_eq!(model.ee_frame_name(), "lwr_tcp");
+    let mut m = vec![0.0; 49];
+    model.mass_matrix(robot.q0(), &mut m).expect("M");
+    let typed = common::lwr();
+    let mut data = typed.make_data();
+    let q0 = SVector::<f64, 7>::from_column_slice(robot.q0());
+    let expected = impedance_rbd::crba(&typed, &mut data, &q0);
+    assert!(rel(&m, expected.transpose().as_slice()) < 1e-15);
+    let e = DynRobot::load(&repo("robots/lwr/lwr.urdf")).expect_err("a URDF is no robot file");
+    assert!(e.to_string().contains("lwr.urdf"), "{e}");
+}
+
+/// The controller of a model alone is that of the robot file with no motor
+/// inertia in `M̄` (so `M̄ = M`), cycle by cycle.
+#[test]
+fn a_controller_for_a_model_alone_uses_the_rigid_body_inertia() {
+    let robot_file = repo("robots/lwr/lwr.toml");
+    let model =
+        DynModel::load(&repo("robots/lwr/lwr.urdf"), &LoadOptions::new("lwr_tcp")).expect("loads");
+    let config: toml::Value = toml::Value::Table(CONFIG.parse().expect("TOML"));
+    let mut rigid = DynController::for_model(&model, &config).expect("rigid");
+    let with_b = format!("{CONFIG}\n[reduced_inertia]\nmotor_inertia = 0.0\n");
+    let mut zero_b = DynController::from_toml_str(&robot_file, &with_b, "test").expect("B = 0");
+    let q0 = common::lwr_q0();
+    let mut x_d = [0.0; 3];
+    let mut rot = [0.0; 9];
+    let mut m = model.clone();
+    m.ee_pose(q0.as_slice(), &mut x_d, &mut rot).expect("pose");
+    x_d[2] += 0.02;
+    for c in [&mut rigid, &mut zero_b] {
+        c.set_setpoint(&x_d, &rot, None, None).expect("setpoint");
+        c.reset(q0.as_slice(), &[0.0; 7]).expect("reset");
+    }
+    let mut rng = common::Rng(11);
+    let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+    let mut differs_from_robot = false;
+    let mut robot = DynController::from_toml_str(&robot_file, CONFIG, "test").expect("robot");
+    robot
+        .set_setpoint(&x_d, &rot, None, None)
+        .expect("setpoint");
+    robot.reset(q0.as_slice(), &[0.0; 7]).expect("reset");
+    let mut r = [0.0; 7];
+    for k in 0..100 {
+        let (q, qd) = (q0 + rng.vec7(0.02), rng.vec7(0.2));
+        let t = k as f64 * 1e-3;
+        rigid
+            .update(
+                t,
+                1e-3,
+                q.as_slice(),
+                qd.as_slice(),
+                &[0.0; 7],
+                None,
+                &mut a,
+            )
+            .expect("rigid");
+        zero_b
+            .update(
+                t,
+                1e-3,
+                q.as_slice(),
+                qd.as_slice(),
+                &[0.0; 7],
+                None,
+                &mut b,
+            )
+            .expect("zero B");
+        robot
+            .update(
+                t,
+                1e-3,
+                q.as_slice(),
+                qd.as_slice(),
+                &[0.0; 7],
+                None,
+                &mut r,
+            )
+            .expect("robot");
+        assert_eq!(a, b, "cycle {k}");
+        differs_from_robot |= a != r;
+    }
+    assert!(differs_from_robot, "B of the robot file has no effect");
+}
+
+/// Time stamps: without `t` the cycles advance by the configured period;
+/// with `t` the period is the difference of the stamps.
+#[test]
+fn stamped_cycles_measure_their_period() {
+    let robot_file = repo("robots/lwr/lwr.toml");
+    let text = format!("period = 2e-3\n{CONFIG}");
+    let mut stamped = DynController::from_toml_str(&robot_file, &text, "test").expect("builds");
+    let mut explicit = stamped.clone();
+    assert_eq!(stamped.period(), 2e-3);
+    let q0 = common::lwr_q0();
+    let mut x_d = [0.0; 3];
+    let mut rot = [0.0; 9];
+    let mut model =
+        DynModel::load(&repo("robots/lwr/lwr.urdf"), &LoadOptions::new("lwr_tcp")).expect("loads");
+    model
+        .ee_pose(q0.as_slice(), &mut x_d, &mut rot)
+        .expect("pose");
+    stamped.hold(q0.as_slice()).expect("hold");
+    assert_eq!(stamped.setpoint(), (x_d, rot));
+    x_d[0] += 0.03;
+    for c in [&mut stamped, &mut explicit] {
+        c.set_setpoint(&x_d, &rot, None, None).expect("setpoint");
+        c.reset(q0.as_slice(), &[0.0; 7]).expect("reset");
+    }
+    let mut rng = common::Rng(3);
+    let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+    let stamps = [
+        None,
+        None,
+        None,
+        Some(0.0105),
+        Some(0.0105),
+        Some(0.02),
+        None,
+    ];
+    let expected_t = [0.0, 2e-3, 4e-3, 0.0105, 0.0105, 0.02, 0.02 + 2e-3];
+    let expected_dt = [
+        -1.0,
+        2e-3,
+        2e-3,
+        0.0105 - 4e-3,
+        -1.0,
+        0.02 - 0.0105,
+        (0.02 + 2e-3) - 0.02,
+    ];
+    for k in 0..stamps.len() {
+        let (q, qd) = (q0 + rng.vec7(0.02), rng.vec7(0.2));
+        stamped
+            .update_stamped(stamps[k], q.as_slice(), qd.as_slice(), None, None, &mut a)
+            .expect("stamped");
+        explicit
+            .update(
+                expected_t[k],
+                expected_dt[k],
+                q.as_slice(),
+                qd.as_slice(),
+                &[0.0; 7],
+                None,
+                &mut b,
+            )
+            .expect("explicit");
+        assert_eq!(a, b, "cycle {k}");
+    }
+    assert!(stamped
+        .update_stamped(None, &[0.0; 6], &[0.0; 7], None, None, &mut a)
+        .is_err());
+}
+
+#[test]
+fn errors_name_their_key() {
+    let robot_file = repo("robots/lwr/lwr.toml");
+    let key = |text: &str| {
+        DynController::from_toml_str(&robot_file, text, "cfg")
+            .expect_err(text)
+            .key()
+    };
+    assert_eq!(
+        key("[damping]\nzeta = 1.0\n").as_deref(),
+        Some("damping.zeta")
+    );
+    assert_eq!(
+        key("[damping]\nxi = \"a\"\n").as_deref(),
+        Some("damping.xi")
+    );
+    assert_eq!(key("law = 3\n").as_deref(), Some("law"));
+    assert_eq!(key("bogus = 3\n").as_deref(), Some("bogus"));
+    let out_of_range = CONFIG
+        .replace("double_diagonalization", "factorization")
+        .replace("xi = [0.3,", "xi = [1.5,");
+    assert_eq!(key(&out_of_range).as_deref(), Some("damping.xi[0]"));
+    assert_eq!(key("law = = 3\n"), None, "a syntax error names no key");
+    assert_eq!(
+        DynError::Length {
+            what: "qd",
+            expected: 7,
+            found: 6
+        }
+        .key()
+        .as_deref(),
+        Some("qd")
+    );
+    use impedance_control::config::toml_error_key;
+    assert_eq!(
+        toml_error_key("TOML parse error at line 3, column 1\n  |\n3 | zeta = 1\n  | ^^^^\nunknown field `zeta`, expected one of `design`").as_deref(),
+        Some("zeta")
+    );
+    assert_eq!(
+        toml_error_key("missing field `robot`").as_deref(),
+        Some("robot")
+    );
+    assert_eq!(toml_error_key("expected `=`"), None);
 }

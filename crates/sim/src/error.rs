@@ -88,6 +88,41 @@ pub enum SimError {
 }
 
 impl SimError {
+    /// The dotted key the error is about (`initial.q_deg`,
+    /// `controller.damping.xi[0]`, `events[1].xi`), where it names one.
+    pub fn key(&self) -> Option<String> {
+        match self {
+            SimError::Toml { message, .. } => impedance_control::config::toml_error_key(message),
+            SimError::Invalid { key, .. } | SimError::Unstable { key, .. } => Some(key.clone()),
+            SimError::Controller { key, source, .. } => Some(match source.key() {
+                Some(k) => format!("{key}.{k}"),
+                None => key.clone(),
+            }),
+            SimError::Io { .. }
+            | SimError::Urdf(_)
+            | SimError::NonFinite { .. }
+            | SimError::Dynamics { .. } => None,
+        }
+    }
+
+    /// The file the error is about, where it names one.
+    pub fn file(&self) -> Option<&str> {
+        match self {
+            SimError::Io { path: file, .. }
+            | SimError::Toml { file, .. }
+            | SimError::Invalid { file, .. }
+            | SimError::Unstable { file, .. }
+            | SimError::Controller { file, .. } => Some(file),
+            SimError::Urdf(_) | SimError::NonFinite { .. } | SimError::Dynamics { .. } => None,
+        }
+    }
+
+    /// Whether the error is in the input (a file, key or value) rather than
+    /// in the run (a non-finite state, a singular inertia).
+    pub fn is_input_error(&self) -> bool {
+        !matches!(self, SimError::NonFinite { .. } | SimError::Dynamics { .. })
+    }
+
     /// An [`SimError::Invalid`] for `file`, `key`.
     pub fn invalid(file: &str, key: impl Into<String>, message: impl Into<String>) -> Self {
         SimError::Invalid {

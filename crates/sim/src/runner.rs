@@ -36,6 +36,7 @@ pub struct Log {
     rows: usize,
     groups: Vec<Group>,
     n_diag: usize,
+    joints: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,6 +133,7 @@ impl Log {
             rows: 0,
             groups,
             n_diag: diagnostics.len(),
+            joints: n,
         }
     }
 
@@ -144,6 +146,42 @@ impl Log {
     pub fn row(&self, r: usize) -> &[f64] {
         let c = self.columns.len();
         &self.data[r * c..(r + 1) * c]
+    }
+
+    /// All rows, row-major (`rows() × columns.len()`).
+    pub fn data(&self) -> &[f64] {
+        &self.data[..self.rows * self.columns.len()]
+    }
+
+    /// The logged channels in column order: the name of each (`q`, `qd`,
+    /// `theta`, `theta_dot`, `tau`, `tau_d`, `tau_m`, `x`, `x_d`, `e_x`,
+    /// `f_ext`, `f_meas`, `diagnostics`; the `[log] channels` names) and the
+    /// range of its columns (`t` is column 0).
+    pub fn channels(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
+        let n = self.joints;
+        let mut start = 1;
+        self.groups
+            .iter()
+            .map(|g| {
+                let (name, width) = match g {
+                    Group::Q => ("q", n),
+                    Group::Qd => ("qd", n),
+                    Group::Theta => ("theta", n),
+                    Group::ThetaDot => ("theta_dot", n),
+                    Group::Tau => ("tau", n),
+                    Group::TauD => ("tau_d", n),
+                    Group::TauM => ("tau_m", n),
+                    Group::X => ("x", 3),
+                    Group::Xd => ("x_d", 3),
+                    Group::Ex => ("e_x", 6),
+                    Group::Fext => ("f_ext", 6),
+                    Group::Fmeas => ("f_meas", 6),
+                    Group::Diagnostics => ("diagnostics", self.n_diag),
+                };
+                start += width;
+                (name, start - width..start)
+            })
+            .collect()
     }
 
     /// Index of the column named `name`.
@@ -247,6 +285,8 @@ pub struct RunStats {
     pub max_velocity_ratio: Vec<f64>,
     /// Per joint, the largest `|τ| / τ_max` of the joint torque.
     pub max_torque_ratio: Vec<f64>,
+    /// Per joint, the largest `|τ_d|` the controller commanded, N·m.
+    pub max_tau_d_nm: Vec<f64>,
 }
 
 /// Final plant state, for `summary.json`.
@@ -459,6 +499,7 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             stats: RunStats {
                 max_velocity_ratio: vec![0.0; N],
                 max_torque_ratio: vec![0.0; N],
+                max_tau_d_nm: vec![0.0; N],
                 ..Default::default()
             },
             scenario: scenario.clone(),
@@ -523,6 +564,9 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
                 let r = tau[i].abs() / p.tau_max[i];
                 if r > st.max_torque_ratio[i] {
                     st.max_torque_ratio[i] = r;
+                }
+                if tau_d[i].abs() > st.max_tau_d_nm[i] {
+                    st.max_tau_d_nm[i] = tau_d[i].abs();
                 }
             }
             let tick = sim.plant.step / sim.schedule.controller;
