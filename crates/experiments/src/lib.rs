@@ -6,3 +6,4 @@ pub mod metrics;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
+pub mod runs;

@@ -11,9 +11,7 @@ use super::figures;
 use super::output::Outputs;
 use super::run::{controller_config, RunResult};
 use super::{run_error, Options, ReproduceError, AXES};
-use crate::metrics::{
-    phase_metrics, step_metrics, DampingMetrics, Metrics, PhaseMetrics, StepMetrics,
-};
+use crate::metrics::{phase_metrics, DampingMetrics, Metrics, PhaseMetrics, StepMetrics};
 
 /// Time left out at the start of each null-space phase (build-up and
 /// switching transient), s.
@@ -253,26 +251,6 @@ fn switched_phases(
 // Damping
 // ---------------------------------------------------------------------------
 
-/// Step schedule of the damping scenarios: (axis, start, end, step) from the
-/// trajectory segments (`hold`, then one `step` per axis); times in s, the
-/// step in m.
-fn step_schedule(sc: &Scenario) -> Vec<(usize, f64, f64, f64)> {
-    let mut t = 0.0;
-    let mut prev = [0.0; 3];
-    let mut out = Vec::new();
-    for seg in &sc.spec.trajectory {
-        let off = seg.offset.unwrap_or(prev);
-        for a in 0..3 {
-            if (off[a] - prev[a]).abs() > 1e-9 {
-                out.push((a, t, t + seg.duration, off[a] - prev[a]));
-            }
-        }
-        prev = off;
-        t += seg.duration;
-    }
-    out
-}
-
 /// A damping run's log and controller, and the metrics of each of its steps.
 pub(super) struct StepRun {
     /// Time, s.
@@ -294,12 +272,10 @@ pub(super) fn step_run(r: &RunResult) -> Result<StepRun, ReproduceError> {
     let pos = positions(&r.log).map_err(err)?;
     let cfg = controller_config(&r.spec.scenario).map_err(err)?;
     let settings = cfg.settings::<7>().map_err(|e| err(e.to_string()))?;
-    let steps = step_schedule(&r.spec.scenario)
+    let steps = crate::runs::log_step_metrics(&r.spec.scenario, &r.log)
+        .map_err(err)?
         .into_iter()
-        .map(|(axis, t0, t1, step)| {
-            let others = [&pos[(axis + 1) % 3][..], &pos[(axis + 2) % 3][..]];
-            (axis, step_metrics(&t, &pos[axis], others, t0, t1, step))
-        })
+        .map(|(s, m)| (s.axis, m))
         .collect();
     Ok(StepRun {
         t,
