@@ -6,6 +6,8 @@
 //! roll-pitch-yaw orientation errors, singularity softening, torque and
 //! torque-rate limits and smooth changes of setpoint and gains.
 //!
+//! - [`torque`] and [`friction`]: the joint torque loop (3) with motor
+//!   friction compensation (feed-forward or observer);
 //! - [`controller`]: the [`Controller`] trait with its [`Input`] and
 //!   [`Output`], which the simulator, a robot driver and the bindings drive;
 //! - [`robot`]: the robot parameters ([`RobotParams`]), the reduced inertia
@@ -26,6 +28,7 @@ pub mod damping;
 pub mod dof;
 pub mod dynamic;
 pub mod factory;
+pub mod friction;
 pub mod impedance;
 pub mod linalg;
 pub mod orientation;
@@ -43,6 +46,7 @@ pub use factory::{
     AnyCommand, AnyController, AnyFactory, BuildContext, ControllerFactory, GravityPdFactory,
     ImpedanceFactory,
 };
+pub use friction::{FrictionCompensation, FrictionCompensationParams, TorqueLoopInput};
 pub use impedance::{ImpedanceCommand, ImpedanceController};
 pub use orientation::OrientationCoordinates;
 pub use pd::{GravityPd, PdCommand, PdGains};

@@ -23,7 +23,14 @@
 //! [torque_loop]
 //! k_t = [...]                # dimensionless
 //! k_s = [...]                # s
+//! friction_compensation = "none"   # or "feedforward", "observer" (crate::friction)
+//! feedforward_smoothing = 0.05     # ε_ff of the feed-forward, rad/s (default: friction_smoothing)
+//! observer_gain = 200.0            # L, 1/s (needed for "observer")
+//! observer_inertia = [...]         # B_n, kg m^2 (default: motor_inertia)
 //! ```
+//!
+//! The observer must satisfy its passivity condition `L (B − B_n) ≤ F_v`
+//! per joint (see [`crate::friction`]); a file that violates it is refused.
 //!
 //! The plant of the simulator, the controllers' `M̄` and the closed-loop
 //! analysis all read these parameters from here; a controller configuration
@@ -37,6 +44,7 @@ use nalgebra::{SMatrix, SVector};
 use serde::Deserialize;
 use thiserror::Error;
 
+use crate::friction::{FrictionCompensation, FrictionCompensationParams};
 use crate::torque::JointTorqueController;
 
 /// A robot file that cannot be read or is not acceptable; every variant
@@ -112,12 +120,15 @@ pub struct RobotParams<const N: usize> {
     pub tau_max: SVector<f64, N>,
     /// Joint velocity limit, rad/s (reported, not enforced).
     pub qd_max: SVector<f64, N>,
+    /// Friction compensation of the torque loop (`[torque_loop]`).
+    pub compensation: FrictionCompensationParams<N>,
 }
 
 impl<const N: usize> RobotParams<N> {
-    /// The joint torque loop (3) with these gains.
+    /// The joint torque loop (3) with these gains and the robot file's
+    /// friction compensation.
     pub fn torque_loop(&self) -> JointTorqueController<N> {
-        JointTorqueController::new(self.k_t, self.k_s)
+        JointTorqueController::with_compensation(self.k_t, self.k_s, self.compensation.clone())
     }
 
     /// Motor friction `τ_f = viscous·θ̇ + coulomb·tanh(θ̇/ε)` (N·m) and its
@@ -222,6 +233,11 @@ struct JointsSection {
 struct TorqueLoopSection {
     k_t: Vec<f64>,
     k_s: Vec<f64>,
+    #[serde(default)]
+    friction_compensation: FrictionCompensation,
+    feedforward_smoothing: Option<f64>,
+    observer_gain: Option<f64>,
+    observer_inertia: Option<Vec<f64>>,
 }
 
 fn read_robot_file(path: &Path) -> Result<RobotFile, RobotError> {
@@ -305,19 +321,92 @@ impl<const N: usize> RobotParams<N> {
             ));
         }
         let deg = std::f64::consts::PI / 180.0;
+        let b = nonneg(file, "joints.motor_inertia", &j.motor_inertia, true)?;
+        let coulomb = nonneg(file, "joints.coulomb", &j.coulomb, false)?;
+        let viscous = nonneg(file, "joints.viscous", &j.viscous, false)?;
+        let compensation = compensation_params(file, j, t, &b, &coulomb, &viscous)?;
         Ok(Self {
-            b: nonneg(file, "joints.motor_inertia", &j.motor_inertia, true)?,
+            b,
             k: nonneg(file, "joints.stiffness", &j.stiffness, true)?,
             d: nonneg(file, "joints.damping", &j.damping, false)?,
-            coulomb: nonneg(file, "joints.coulomb", &j.coulomb, false)?,
-            viscous: nonneg(file, "joints.viscous", &j.viscous, false)?,
+            coulomb,
+            viscous,
             friction_eps: j.friction_smoothing,
             k_t: nonneg(file, "torque_loop.k_t", &t.k_t, false)?,
             k_s: nonneg(file, "torque_loop.k_s", &t.k_s, false)?,
             tau_max: nonneg(file, "joints.tau_max", &j.tau_max, true)?,
             qd_max: nonneg::<N>(file, "joints.velocity_max_deg", &j.velocity_max_deg, true)? * deg,
+            compensation,
         })
     }
+}
+
+/// The friction compensation of `[torque_loop]`: the feed-forward model is
+/// the file's `coulomb` and `viscous`, smoothed by `feedforward_smoothing`
+/// (default `joints.friction_smoothing`); the observer has the gain
+/// `observer_gain` and the nominal inertia `observer_inertia` (default
+/// `motor_inertia`), checked against the passivity condition
+/// `L (B − B_n) ≤ F_v`.
+fn compensation_params<const N: usize>(
+    file: &str,
+    j: &JointsSection,
+    t: &TorqueLoopSection,
+    b: &SVector<f64, N>,
+    coulomb: &SVector<f64, N>,
+    viscous: &SVector<f64, N>,
+) -> Result<FrictionCompensationParams<N>, RobotError> {
+    let smoothing = t.feedforward_smoothing.unwrap_or(j.friction_smoothing);
+    if !(smoothing.is_finite() && smoothing > 0.0) {
+        return Err(RobotError::invalid(
+            file,
+            "torque_loop.feedforward_smoothing",
+            format!("must be positive, found {smoothing}"),
+        ));
+    }
+    let gain = t.observer_gain.unwrap_or(0.0);
+    if !(gain.is_finite() && gain >= 0.0) {
+        return Err(RobotError::invalid(
+            file,
+            "torque_loop.observer_gain",
+            format!("must be non-negative (1/s), found {gain}"),
+        ));
+    }
+    if t.friction_compensation == FrictionCompensation::Observer && gain == 0.0 {
+        return Err(RobotError::invalid(
+            file,
+            "torque_loop.observer_gain",
+            "friction_compensation = \"observer\" needs a positive observer_gain (1/s)",
+        ));
+    }
+    let nominal_inertia = match &t.observer_inertia {
+        Some(v) => nonneg(file, "torque_loop.observer_inertia", v, true)?,
+        None => *b,
+    };
+    let params = FrictionCompensationParams {
+        mode: t.friction_compensation,
+        coulomb: *coulomb,
+        viscous: *viscous,
+        smoothing,
+        observer_gain: gain,
+        nominal_inertia,
+    };
+    let margin = params.observer_passivity_margin(b, viscous);
+    if let Some(i) = (0..N).find(|&i| margin[i] < 0.0) {
+        return Err(RobotError::invalid(
+            file,
+            format!("torque_loop.observer_inertia[{i}]"),
+            format!(
+                "the observer is not passive: L (B − B_n) = {} × ({} − {}) = {:.3} N m s/rad exceeds the viscous friction F_v = {} (raise B_n to at least B − F_v / L = {:.4} kg m^2 or lower the gain)",
+                gain,
+                b[i],
+                nominal_inertia[i],
+                gain * (b[i] - nominal_inertia[i]),
+                viscous[i],
+                b[i] - viscous[i] / gain
+            ),
+        ));
+    }
+    Ok(params)
 }
 
 /// Loads a robot file and the URDF it names.

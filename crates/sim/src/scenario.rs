@@ -21,6 +21,7 @@
 //! friction_scale = 1.0          # Coulomb and viscous ← s ·
 //! k_s_scale = 1.0               # K_S ← s K_S
 //! torque_loop = true            # flexible mode: (3) closed; false: τ_m = τ_d
+//! friction_compensation = "observer"  # "none", "feedforward", "observer"; default: the robot file's
 //! saturation = true             # clamp τ_m to ±τ_max
 //!
 //! [integrator]                 # optional
@@ -184,6 +185,9 @@ pub struct PlantSpec {
     pub k_s_scale: f64,
     /// Whether the joint torque loop (3) runs (flexible mode).
     pub torque_loop: bool,
+    /// The torque loop's motor friction compensation; `None` keeps the
+    /// robot file's `[torque_loop] friction_compensation`.
+    pub friction_compensation: Option<impedance_control::FrictionCompensation>,
     /// Whether `τ_m` is clamped to `±τ_max`.
     pub saturation: bool,
 }
@@ -197,6 +201,7 @@ impl Default for PlantSpec {
             friction_scale: 1.0,
             k_s_scale: 1.0,
             torque_loop: true,
+            friction_compensation: None,
             saturation: true,
         }
     }

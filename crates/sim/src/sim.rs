@@ -17,7 +17,7 @@
 //!
 //! Nothing allocates after [`Simulator::new`].
 
-use impedance_control::{Input, JointTorqueController};
+use impedance_control::{FrictionCompensation, Input, JointTorqueController, TorqueLoopInput};
 use impedance_rbd::Placement;
 use nalgebra::{SVector, Vector3, Vector6};
 
@@ -110,6 +110,9 @@ pub struct JointReading<const N: usize> {
     pub tau: SVector<f64, N>,
     /// Joint torque rates, N·m/s.
     pub tau_dot: SVector<f64, N>,
+    /// Motor velocities `θ̇` (motor encoders, after the gear), rad/s; `q̇`
+    /// in rigid and reduced mode.
+    pub theta_dot: SVector<f64, N>,
 }
 
 /// Plant steps between two ticks of each loop.
@@ -153,6 +156,9 @@ pub struct Simulator<const N: usize> {
     /// Total plant steps of the scenario.
     pub total_steps: u64,
     torque_loop: Option<JointTorqueController<N>>,
+    /// Whether the torque loop compensates friction (it then reads the
+    /// motor velocity, with the `q̇` noise).
+    compensated: bool,
     saturation: bool,
     trajectory: Trajectory,
     noise: NoiseConfig,
@@ -337,6 +343,50 @@ fn initial_plant<const N: usize>(
     Ok(plant)
 }
 
+/// The joint torque loop of the scenario: the robot's gains and friction
+/// compensation, the mode overridden by `[plant] friction_compensation`;
+/// none in rigid and reduced mode or with `torque_loop = false`. The
+/// observer needs `L h < 1` at the torque-loop period `h`.
+fn torque_loop<const N: usize>(
+    scenario: &Scenario,
+    plant: &Plant<N>,
+    torque_steps: u64,
+) -> Result<Option<JointTorqueController<N>>, SimError> {
+    let s = &scenario.spec;
+    let file = scenario.file.display().to_string();
+    let closed = plant.mode == PlantMode::Flexible && s.plant.torque_loop;
+    let requested = s.plant.friction_compensation;
+    if let Some(mode) = requested.filter(|m| !closed && *m != FrictionCompensation::None) {
+        return Err(SimError::invalid(
+            &file,
+            "plant.friction_compensation",
+            format!(
+                "`{}` acts in the joint torque loop: it needs mode = \"flexible\" and torque_loop = true",
+                mode.name()
+            ),
+        ));
+    }
+    if !closed {
+        return Ok(None);
+    }
+    let mut tl = plant.params.torque_loop();
+    if let Some(mode) = requested {
+        tl.compensation.mode = mode;
+    }
+    let gain = tl.compensation.observer_gain;
+    let h = torque_steps as f64 * plant.dt;
+    if tl.compensation.mode == FrictionCompensation::Observer && !(gain > 0.0 && gain * h < 1.0) {
+        return Err(SimError::invalid(
+            &file,
+            "plant.friction_compensation",
+            format!(
+                "the observer needs the robot file's torque_loop.observer_gain L with 0 < L h < 1 at the torque-loop period h = {h} s, found L = {gain} 1/s"
+            ),
+        ));
+    }
+    Ok(Some(tl))
+}
+
 /// Refuses a plant step beyond the integrator's stability bound at the
 /// initial state ([`crate::stability`]).
 fn check_step_bound<const N: usize>(
@@ -381,8 +431,10 @@ impl<const N: usize> Simulator<N> {
             controller: scenario.steps_per("rates.controller", 1.0 / s.rates.controller)?,
             ft: scenario.steps_per("rates.ft_period", s.rates.ft_period)?,
         };
-        let torque_loop = (plant.mode == PlantMode::Flexible && s.plant.torque_loop)
-            .then(|| plant.params.torque_loop());
+        let torque_loop = torque_loop(scenario, &plant, schedule.torque)?;
+        let compensated = torque_loop
+            .as_ref()
+            .is_some_and(|t| t.compensation.mode != FrictionCompensation::None);
         let st = plant.state;
         let initial = InitialState {
             q: st.q,
@@ -397,6 +449,7 @@ impl<const N: usize> Simulator<N> {
             qd: st.qd,
             tau: SVector::zeros(),
             tau_dot: SVector::zeros(),
+            theta_dot: st.theta_dot,
         };
         let mut sim = Self {
             total_steps: (s.duration / plant.dt).round() as u64,
@@ -406,6 +459,7 @@ impl<const N: usize> Simulator<N> {
             schedule,
             controller_dt: 1.0 / s.rates.controller,
             torque_loop,
+            compensated,
             saturation: s.plant.saturation,
             trajectory: trajectory(&s.trajectory, &x0),
             noise: NoiseConfig::from_spec(&s.sensors),
@@ -526,6 +580,12 @@ impl<const N: usize> Simulator<N> {
         &self.faults
     }
 
+    /// The joint torque loop (flexible mode with `torque_loop = true`), with
+    /// its friction compensation and the compensation torque of its last tick.
+    pub fn torque_loop(&self) -> Option<&JointTorqueController<N>> {
+        self.torque_loop.as_ref()
+    }
+
     /// Saturation counters per joint.
     pub fn saturation(&self) -> &[SaturationReport; N] {
         &self.sat
@@ -546,6 +606,7 @@ impl<const N: usize> Simulator<N> {
             qd: s.qd,
             tau,
             tau_dot,
+            theta_dot: s.theta_dot,
         }
     }
 
@@ -558,6 +619,11 @@ impl<const N: usize> Simulator<N> {
                 r.qd[i] += nz.qd * self.rng.normal();
                 r.tau[i] += nz.tau * self.rng.normal();
                 r.tau_dot[i] += nz.tau_dot * self.rng.normal();
+            }
+            if self.compensated {
+                for i in 0..N {
+                    r.theta_dot[i] += nz.qd * self.rng.normal();
+                }
             }
         }
         let prev = self.sample;
@@ -602,6 +668,11 @@ impl<const N: usize> Simulator<N> {
         self.sample = r;
         self.reading.q = if nz.q_delay { prev.q } else { r.q };
         self.reading.qd = if nz.q_delay { prev.qd } else { r.qd };
+        self.reading.theta_dot = if nz.q_delay {
+            prev.theta_dot
+        } else {
+            r.theta_dot
+        };
         self.reading.tau = if nz.tau_delay { prev.tau } else { r.tau };
         self.reading.tau_dot = if nz.tau_delay {
             prev.tau_dot
@@ -696,8 +767,16 @@ impl<const N: usize> Simulator<N> {
             return;
         }
         let t = self.time();
-        let mut tau_m = match &self.torque_loop {
-            Some(tl) => tl.update(&self.tau_d, &self.reading.tau, &self.reading.tau_dot),
+        let dt_torque = self.schedule.torque as f64 * self.plant.dt;
+        let mut tau_m = match &mut self.torque_loop {
+            Some(tl) => tl.command(&TorqueLoopInput {
+                tau_d: self.tau_d,
+                tau: self.reading.tau,
+                tau_dot: self.reading.tau_dot,
+                theta_dot: self.reading.theta_dot,
+                tau_m_applied: self.tau_m,
+                dt: dt_torque,
+            }),
             None => self.tau_d,
         };
         if self.saturation {

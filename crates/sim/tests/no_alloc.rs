@@ -3,11 +3,22 @@
 
 mod support;
 
+use impedance_control::FrictionCompensation;
 use impedance_sim::{GravityPd, GravityPdFactory, Run, Scenario};
 use support::root;
 
 fn steps_allocate(file: &str, steps: usize) -> u64 {
-    let sc = Scenario::load(&root().join("scenarios/sim").join(file)).expect("loads");
+    steps_allocate_with(file, steps, None)
+}
+
+/// As [`steps_allocate`], with the torque loop's friction compensation set.
+fn steps_allocate_with(file: &str, steps: usize, comp: Option<FrictionCompensation>) -> u64 {
+    let path = root().join("scenarios/sim").join(file);
+    let mut spec = Scenario::load(&path).expect("loads").spec;
+    if comp.is_some() {
+        spec.plant.friction_compensation = comp;
+    }
+    let sc = Scenario::from_spec(spec, &path).expect("builds");
     let mut run = Run::<7, GravityPd<7>>::new::<GravityPdFactory>(&sc).expect("builds");
     // Warm up past the first controller ticks.
     for _ in 0..100 {
@@ -39,5 +50,16 @@ fn simulation_steps_do_not_allocate() {
             10_000
         };
         assert_eq!(steps_allocate(file, n), 0, "{file}");
+    }
+    // The torque loop with the friction feed-forward and the observer.
+    for comp in [
+        FrictionCompensation::Feedforward,
+        FrictionCompensation::Observer,
+    ] {
+        assert_eq!(
+            steps_allocate_with("bench.toml", 10_000, Some(comp)),
+            0,
+            "{comp:?}"
+        );
     }
 }
