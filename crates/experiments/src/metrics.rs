@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::ModeRatio;
+use crate::analysis::{ModeRatio, NullspaceMode};
 
 /// Damping ratio from the fractional overshoot of a second-order step
 /// response, `ξ = −ln(OS) / √(π² + ln²(OS))`; 1 for no overshoot.
@@ -122,7 +122,16 @@ pub struct PhaseMetrics {
     /// the signed null-space coordinate about its mean), s; `null` if fewer
     /// than two crossings.
     pub period_s: Option<f64>,
+    /// Half the peak-to-peak excursion of the signed null-space coordinate
+    /// over the last [`FINAL_WINDOW_S`] of the window, rad: whether the
+    /// oscillation is still there at its end.
+    #[serde(default)]
+    pub final_amplitude_rad: f64,
 }
+
+/// The end of a phase over which [`PhaseMetrics::final_amplitude_rad`] is
+/// measured, s.
+pub const FINAL_WINDOW_S: f64 = 2.0;
 
 /// Phase metrics over `[t0, t1]` from the translational error norm (m), the
 /// projected joint error (rad) and the signed null-space coordinate (rad).
@@ -156,6 +165,17 @@ pub fn phase_metrics(
     } else {
         None
     };
+    let tail = &c[idx(t1 - FINAL_WINDOW_S).clamp(i0, i1) - i0..];
+    let (lo, hi) = tail
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
+    let final_amplitude = if tail.is_empty() {
+        0.0
+    } else {
+        0.5 * (hi - lo)
+    };
     PhaseMetrics {
         projection: projection.to_string(),
         window_s: [t0, t1],
@@ -163,6 +183,7 @@ pub fn phase_metrics(
         rms_cart_error_mm: 1000.0 * rms,
         nullspace_amplitude_rad: amp,
         period_s: period,
+        final_amplitude_rad: final_amplitude,
     }
 }
 
@@ -179,6 +200,9 @@ pub struct DampingMetrics {
     pub xi_requested: f64,
     /// Motor friction on.
     pub friction: bool,
+    /// The torque loop's friction compensation (`none`, `feedforward`,
+    /// `observer`).
+    pub compensation: String,
     /// The step's metrics.
     #[serde(flatten)]
     pub step: StepMetrics,
@@ -197,6 +221,39 @@ pub struct EigenEntry {
     pub flexible: Vec<ModeRatio>,
 }
 
+/// The null-space mode of one projection, linearised on both plants.
+#[derive(Clone, Debug, Serialize)]
+pub struct PeriodPrediction {
+    /// `N1`, `N2` or `N3`.
+    pub projection: String,
+    /// On the rigid reduced model (4).
+    pub rigid_reduced: NullspaceMode,
+    /// On the flexible-joint model with the torque loop.
+    pub flexible: NullspaceMode,
+}
+
+/// One design and joint stiffness of the joint-stiffness analysis: the
+/// Cartesian modes of the damping experiment's closed loop linearised on
+/// the flexible plant with `K ← s K`, `K_S ← K_S / √s`, `D ← √s D`, or
+/// with `K_S` and `D` held (`scale` = `None`: the rigid limit, the reduced
+/// model (4)).
+#[derive(Clone, Debug, Serialize)]
+pub struct JointStiffnessPoint {
+    /// Design.
+    pub design: String,
+    /// ξ per axis requested.
+    pub xi_requested: [f64; 6],
+    /// The factor `s` on the robot file's joint stiffness; `None` for the
+    /// rigid limit.
+    pub scale: Option<f64>,
+    /// Whether `K_S` and `D` follow the joint stiffness (`false`: held at
+    /// the robot file's values, to separate the torque loop's lag from the
+    /// joint elasticity).
+    pub k_s_follows: bool,
+    /// The six Cartesian modes.
+    pub modes: Vec<ModeRatio>,
+}
+
 /// Everything the reproduction measured.
 #[derive(Clone, Debug, Serialize, Default)]
 pub struct Metrics {
@@ -206,6 +263,18 @@ pub struct Metrics {
     pub damping: Vec<DampingMetrics>,
     /// Closed-loop eigenvalue analysis at the start pose.
     pub eigen: Vec<EigenEntry>,
+    /// The null-space mode of each projection from the linearised closed
+    /// loop of the null-space experiment (the predicted periods).
+    pub nullspace_modes: Vec<PeriodPrediction>,
+    /// The flexible-plant damping ratios of the linearised damping
+    /// experiments over the joint stiffness.
+    pub joint_stiffness: Vec<JointStiffnessPoint>,
+    /// The torque loop's friction compensation and the joint stiffness of
+    /// the robot: `observer_gain_per_s`, `torque_period_s`,
+    /// `passivity_margin_min` (N·m·s/rad) and its `passivity_margin_joint`
+    /// (1-based), `feedforward_smoothing_rad_per_s`,
+    /// `friction_smoothing_rad_per_s`, `joint_stiffness_n_m_per_rad`.
+    pub compensation: serde_json::Value,
     /// Wall time of the whole command, s.
     pub runtime_s: f64,
     /// Wall time of the simulations alone (in parallel), s.
@@ -295,4 +364,33 @@ mod tests {
         assert!((p.nullspace_amplitude_rad - 0.8).abs() < 1e-3);
         assert!((p.rms_cart_error_mm - 2.0).abs() < 1e-9);
     }
+}
+
+/// One step of the joint-stiffness sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct JointStiffnessSweepPoint {
+    /// Design.
+    pub design: String,
+    /// Factor on the robot file's joint stiffness; `None` for the rigid
+    /// limit (the reduced model (4)).
+    pub scale: Option<f64>,
+    /// The joint stiffness in force, per joint, N·m/rad.
+    pub joint_stiffness_n_m_per_rad: Vec<f64>,
+    /// The torque-derivative gain `K_S` in force, per joint, s.
+    pub k_s_s: Vec<f64>,
+    /// Axis.
+    pub axis: String,
+    /// ξ requested.
+    pub xi_requested: f64,
+    /// Overshoot of the simulated step, %.
+    pub overshoot_pct: f64,
+    /// The overshoot of a second-order system with the requested ξ, %.
+    pub overshoot_requested_pct: f64,
+    /// ξ from the overshoot (1 = no overshoot).
+    pub xi_step: f64,
+    /// ξ of the linearised loop of this plant (flexible with the scaled
+    /// joints, or the reduced model in the rigid limit).
+    pub xi_linearised: f64,
+    /// ξ of the linearised rigid reduced model (4), the design's own value.
+    pub xi_rigid: f64,
 }

@@ -1,7 +1,7 @@
 //! Figure styling: titles, axis labels, line styles and reference lines of
 //! the reproduction's figures, from the measured series.
 
-use crate::metrics::SweepPoint;
+use crate::metrics::{JointStiffnessSweepPoint, SweepPoint};
 use crate::plot::{Band, Color, Figure, LineStyle, Marker, Series};
 use crate::report::design_label;
 
@@ -73,11 +73,10 @@ pub(super) fn switch_markers(switches: &[(f64, String)]) -> Vec<Marker> {
 pub(super) fn nullspace_switched(
     run: &NullSeries<'_>,
     markers: Vec<Marker>,
-    friction: bool,
+    variant: &str,
 ) -> [Figure; 2] {
     let mut error = cartesian_error_panel(format!(
-        "Cartesian error ‖e_x‖ with the projections switched online{}",
-        if friction { "" } else { " (no friction)" }
+        "Cartesian error ‖e_x‖ with the projections switched online ({variant})"
     ));
     error
         .series
@@ -92,10 +91,10 @@ pub(super) fn nullspace_switched(
 
 /// The same two panels for the runs with each projection alone, one
 /// series per projection.
-pub(super) fn nullspace_single(runs: &[(&str, NullSeries<'_>)]) -> [Figure; 2] {
-    let mut error = cartesian_error_panel(
-        "Cartesian error ‖e_x‖, each projection alone from the same start (no friction)".into(),
-    );
+pub(super) fn nullspace_single(runs: &[(&str, NullSeries<'_>)], variant: &str) -> [Figure; 2] {
+    let mut error = cartesian_error_panel(format!(
+        "Cartesian error ‖e_x‖, each projection alone from the same start ({variant})"
+    ));
     let mut null = null_error_panel();
     for (k, (p, run)) in runs.iter().enumerate() {
         error
@@ -112,21 +111,16 @@ pub(super) fn nullspace_single(runs: &[(&str, NullSeries<'_>)]) -> [Figure; 2] {
 pub(super) fn damping(
     design: &str,
     xi: [f64; 3],
-    friction: bool,
+    variant: &str,
     t: &[f64],
     pos: &[Vec<f64>],
 ) -> Figure {
     let title = format!(
-        "Position steps, {} design, ξ = ({}, {}, {}){}",
+        "Position steps, {} design, ξ = ({}, {}, {}), {variant}",
         design_label(design),
         xi[0],
         xi[1],
         xi[2],
-        if friction {
-            ", with motor friction"
-        } else {
-            ", no friction"
-        }
     );
     let mut fig = Figure::new(&title, "time [s]", "x − x₀ [mm]");
     for (a, p) in pos.iter().enumerate() {
@@ -186,5 +180,63 @@ pub(super) fn sweep(points: &[SweepPoint], designs: &[&str]) -> Figure {
         label: "ξ = 1 requested (y)".into(),
     });
     fig.y_range = Some((0.0, 1.3));
+    fig
+}
+
+/// Where the joint-stiffness sweep draws the rigid limit on its
+/// `log₂ s` axis.
+const RIGID_LIMIT_X: f64 = 5.0;
+
+/// The joint-stiffness sweep: the overshoot of the x and z steps (ξ = 0.3)
+/// against `log₂` of the joint-stiffness factor, the rigid limit at
+/// [`RIGID_LIMIT_X`], with the second-order overshoot of ξ = 0.3 and its
+/// ±2-point band.
+pub(super) fn joint_stiffness_sweep(
+    points: &[JointStiffnessSweepPoint],
+    designs: &[&str],
+) -> Figure {
+    let mut fig = Figure::new(
+        "Overshoot over the joint stiffness K ← s K (K_S ← K_S/√s, D ← √s D), requested ξ = 0.3",
+        "log₂ s (rigid limit, the reduced model (4), at 5)",
+        "overshoot [%]",
+    );
+    let mut idx = 0;
+    for &design in designs {
+        for axis in ["x", "z"] {
+            let pts: Vec<&JointStiffnessSweepPoint> = points
+                .iter()
+                .filter(|p| p.design == design && p.axis == axis)
+                .collect();
+            fig.series.push(Series {
+                label: format!(
+                    "{} {axis}",
+                    if design == "factorization" {
+                        "fact."
+                    } else {
+                        "d. diag."
+                    }
+                ),
+                x: pts
+                    .iter()
+                    .map(|p| p.scale.map_or(RIGID_LIMIT_X, f64::log2))
+                    .collect(),
+                y: pts.iter().map(|p| p.overshoot_pct).collect(),
+                style: style(idx % 3, design != "factorization"),
+            });
+            idx += 1;
+        }
+    }
+    let target = 100.0 * crate::metrics::overshoot_from_xi(0.3);
+    for (y, label) in [
+        (target, format!("ξ = 0.3: {target:.1} %")),
+        (target + 2.0, "+2 points".to_string()),
+        (target - 2.0, "−2 points".to_string()),
+    ] {
+        fig.hlines.push(Band { y, label });
+    }
+    fig.markers.push(Marker {
+        x: RIGID_LIMIT_X,
+        label: "rigid limit".into(),
+    });
     fig
 }

@@ -6,10 +6,10 @@ use impedance_control::{ControllerConfig, Settings};
 use impedance_sim::{Log, Scenario};
 use serde_json::json;
 
-use super::eigen::eigen_entries;
+use super::eigen::{eigen_entries, joint_stiffness_entries, period_predictions};
 use super::figures;
 use super::output::Outputs;
-use super::run::{controller_config, RunResult};
+use super::run::{controller_config, RunResult, Variant};
 use super::{run_error, Options, ReproduceError, AXES};
 use crate::metrics::{
     phase_metrics, step_metrics, DampingMetrics, Metrics, PhaseMetrics, StepMetrics,
@@ -32,6 +32,7 @@ pub(super) fn measure(
         .collect();
     if !null_runs.is_empty() {
         metrics.nullspace = nullspace_metrics(&null_runs, out)?;
+        metrics.nullspace_modes = period_predictions(opts)?;
     }
     let is_damping = |r: &&RunResult| r.spec.experiment.starts_with("damping");
     for r in results.iter().filter(is_damping) {
@@ -39,6 +40,10 @@ pub(super) fn measure(
     }
     if results.iter().any(|r| is_damping(&r)) {
         metrics.eigen = eigen_entries(opts)?;
+        metrics.joint_stiffness = joint_stiffness_entries(opts)?;
+    }
+    if let Some(r) = results.first() {
+        metrics.compensation = compensation_entry(&r.spec.scenario)?;
     }
     for r in results {
         metrics
@@ -65,10 +70,39 @@ fn setup_entry(sc: &Scenario) -> serde_json::Value {
     })
 }
 
+/// The robot's friction compensation, its passivity margin and the joint
+/// stiffness, from the robot file of `sc`.
+fn compensation_entry(sc: &Scenario) -> Result<serde_json::Value, ReproduceError> {
+    let robot =
+        impedance_sim::load_robot::<7>(&sc.robot_file).map_err(|e| run_error(&sc.name, e))?;
+    let p = &robot.params;
+    let c = &p.compensation;
+    let margin = c.observer_passivity_margin(&p.b, &p.viscous);
+    let joint = margin.imin();
+    Ok(json!({
+        "observer_gain_per_s": c.observer_gain,
+        "torque_period_s": 1.0 / sc.spec.rates.torque,
+        "passivity_margin_min": margin[joint],
+        "passivity_margin_joint": joint + 1,
+        "feedforward_smoothing_rad_per_s": c.smoothing,
+        "friction_smoothing_rad_per_s": p.friction_eps,
+        "joint_stiffness_n_m_per_rad": p.k.as_slice(),
+    }))
+}
+
+/// How far the signed null-space coordinate of a run moved from its start
+/// to its end, rad (`null` if the log has none).
+fn null_drift(log: &Log) -> Option<f64> {
+    let c = col(log, "null_coord[rad]").ok()?;
+    Some((c.last()? - c.first()?).abs())
+}
+
 /// Simulated and wall time of a run, and the events its controller refused.
 fn run_entry(r: &RunResult) -> serde_json::Value {
     json!({
+        "null_drift_rad": null_drift(&r.log),
         "name": r.spec.name,
+        "variant": r.spec.variant.key(),
         "simulated_s": r.spec.scenario.spec.duration,
         "wall_s": r.wall_s,
         "realtime_factor": r.spec.scenario.spec.duration / r.wall_s.max(1e-9),
@@ -158,56 +192,58 @@ impl NullTraces {
     }
 }
 
-/// The null-space record of `metrics.json`: the phases of the switching
-/// runs (`phases`, `phases_friction`) and the single-projection runs
-/// (`single`, `single_friction`). Writes each switching run's figure and
-/// the figure of the single runs without friction.
+/// The null-space record of `metrics.json`: per variant (`observer`, the
+/// primary runs; `uncompensated`; `nofriction`) the phases of the switching
+/// run (`phases`) and the single-projection runs (`single`). Writes each
+/// switching run's figure and the figure of the single runs of the primary
+/// and the friction-free variant.
 fn nullspace_metrics(
     results: &[&RunResult],
     out: &Outputs<'_>,
 ) -> Result<serde_json::Value, ReproduceError> {
     let mut value = serde_json::Map::new();
-    let mut singles: Vec<PhaseMetrics> = Vec::new();
-    let mut singles_friction: Vec<PhaseMetrics> = Vec::new();
-    let mut single_traces: Vec<(&str, NullTraces)> = Vec::new();
-    for r in results {
-        let traces = NullTraces::read(&r.log).map_err(|m| run_error(&r.spec.name, m))?;
-        let duration = r.spec.scenario.spec.duration;
-        match r.spec.single {
-            Some(p) => {
-                let m = traces.phase(p.name(), SETTLE_S, duration);
-                if r.spec.friction {
-                    singles_friction.push(m);
-                } else {
-                    singles.push(m);
+    for v in Variant::ALL {
+        let runs: Vec<&&RunResult> = results.iter().filter(|r| r.spec.variant == v).collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let mut entry = serde_json::Map::new();
+        let mut singles: Vec<PhaseMetrics> = Vec::new();
+        let mut single_traces: Vec<(&str, NullTraces)> = Vec::new();
+        for r in runs {
+            let traces = NullTraces::read(&r.log).map_err(|m| run_error(&r.spec.name, m))?;
+            let duration = r.spec.scenario.spec.duration;
+            match r.spec.single {
+                Some(p) => {
+                    singles.push(traces.phase(p.name(), SETTLE_S, duration));
                     single_traces.push((p.name(), traces));
                 }
-            }
-            None => {
-                let switches = switches(&r.spec.scenario);
-                let phases = switched_phases(&traces, &switches, duration);
-                let markers = figures::switch_markers(&switches);
-                out.stack(
-                    &r.spec.name,
-                    &figures::nullspace_switched(&traces.series(), markers, r.spec.friction),
-                )?;
-                let key = if r.spec.friction {
-                    "phases_friction"
-                } else {
-                    "phases"
-                };
-                value.insert(key.into(), to_json(&phases));
+                None => {
+                    let switches = switches(&r.spec.scenario);
+                    let phases = switched_phases(&traces, &switches, duration);
+                    let markers = figures::switch_markers(&switches);
+                    out.stack(
+                        &r.spec.name,
+                        &figures::nullspace_switched(&traces.series(), markers, v.label()),
+                    )?;
+                    entry.insert("phases".into(), to_json(&phases));
+                }
             }
         }
-    }
-    if !single_traces.is_empty() {
-        let series: Vec<_> = single_traces
-            .iter()
-            .map(|(p, tr)| (*p, tr.series()))
-            .collect();
-        out.stack("nullspace-single", &figures::nullspace_single(&series))?;
-        value.insert("single".into(), to_json(&singles));
-        value.insert("single_friction".into(), to_json(&singles_friction));
+        if !single_traces.is_empty() {
+            if v != Variant::Uncompensated {
+                let series: Vec<_> = single_traces
+                    .iter()
+                    .map(|(p, tr)| (*p, tr.series()))
+                    .collect();
+                out.stack(
+                    &format!("nullspace-single{}", v.suffix()),
+                    &figures::nullspace_single(&series, v.label()),
+                )?;
+            }
+            entry.insert("single".into(), to_json(&singles));
+        }
+        value.insert(v.key().into(), serde_json::Value::Object(entry));
     }
     Ok(serde_json::Value::Object(value))
 }
@@ -325,12 +361,13 @@ fn damping_metrics(
             design: design.to_string(),
             axis: AXES[*axis].to_string(),
             xi_requested: run.settings.xi[*axis],
-            friction: r.spec.friction,
+            friction: r.spec.variant.friction(),
+            compensation: r.spec.variant.compensation().name().to_string(),
             step: m.clone(),
         })
         .collect();
     let xi = [run.settings.xi[0], run.settings.xi[1], run.settings.xi[2]];
-    let fig = figures::damping(design, xi, r.spec.friction, &run.t, &run.pos);
+    let fig = figures::damping(design, xi, r.spec.variant.label(), &run.t, &run.pos);
     out.figure(&r.spec.name, &fig)?;
     Ok(rows)
 }

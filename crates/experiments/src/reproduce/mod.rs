@@ -2,13 +2,17 @@
 //! simulation, with figures, `metrics.json` and `report.md`.
 //!
 //! The experiments are the scenario files of `scenarios/paper/`; each is run
-//! with the robot file's motor friction and again without it. The null-space
-//! experiment is also run with each projection alone from the same start.
+//! with the robot file's motor friction compensated by the torque loop's
+//! friction observer (the primary runs: DLR's robot compensated its
+//! friction), with the friction uncompensated, and without friction; the
+//! damping experiments also with the feed-forward compensation. The
+//! null-space experiment is also run with each projection alone from the
+//! same start.
 //!
 //! The stages, one file each: `run` (scenarios to logs), `measure` (logs to
 //! [`Metrics`], with `eigen` for the linearised closed loop), `figures` (the
 //! figures' styling), `output` (writing the files) and `sweep`
-//! (`--sweep stiffness`).
+//! (`--sweep stiffness`, `--sweep joint-stiffness`).
 
 mod eigen;
 mod figures;
@@ -20,7 +24,10 @@ mod sweep;
 use std::path::PathBuf;
 use std::time::Instant;
 
-pub use sweep::{sweep_stiffness, SWEEP_STIFFNESS};
+pub use sweep::{
+    joint_stiffness_factors, sweep_joint_stiffness, sweep_stiffness, SWEEP_JOINT_STIFFNESS,
+    SWEEP_STIFFNESS,
+};
 
 use crate::metrics::Metrics;
 use crate::report::report;

@@ -3,11 +3,78 @@
 
 use std::time::Instant;
 
-use impedance_control::{ControllerConfig, Projection};
+use impedance_control::{ControllerConfig, FrictionCompensation, Projection};
 use impedance_sim::{AnyController, AnyFactory, Log, Run, Scenario, ScenarioSpec};
 use rayon::prelude::*;
 
 use super::{run_error, Options, ReproduceError, EXPERIMENTS};
+
+/// How the motor friction is treated in a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Variant {
+    /// The robot file's friction, compensated by the torque loop's friction
+    /// observer: the paper's robot, the primary result.
+    Observer,
+    /// The friction, compensated by the model-based feed-forward.
+    Feedforward,
+    /// The friction, not compensated.
+    Uncompensated,
+    /// No motor friction.
+    Frictionless,
+}
+
+impl Variant {
+    /// The variants run for every experiment, primary first.
+    pub(super) const ALL: [Variant; 3] = [
+        Variant::Observer,
+        Variant::Uncompensated,
+        Variant::Frictionless,
+    ];
+
+    /// The suffix of the run's name (the primary run has none).
+    pub(super) fn suffix(self) -> &'static str {
+        match self {
+            Variant::Observer => "",
+            Variant::Feedforward => "-feedforward",
+            Variant::Uncompensated => "-uncompensated",
+            Variant::Frictionless => "-nofriction",
+        }
+    }
+
+    /// Key in `metrics.json`.
+    pub(super) fn key(self) -> &'static str {
+        match self {
+            Variant::Observer => "observer",
+            Variant::Feedforward => "feedforward",
+            Variant::Uncompensated => "uncompensated",
+            Variant::Frictionless => "nofriction",
+        }
+    }
+
+    /// How the figures and the report name it.
+    pub(super) fn label(self) -> &'static str {
+        match self {
+            Variant::Observer => "friction compensated by the observer",
+            Variant::Feedforward => "friction compensated by the feed-forward",
+            Variant::Uncompensated => "friction not compensated",
+            Variant::Frictionless => "no friction",
+        }
+    }
+
+    /// Whether the motor friction is simulated.
+    pub(super) fn friction(self) -> bool {
+        self != Variant::Frictionless
+    }
+
+    /// The torque loop's friction compensation.
+    pub(super) fn compensation(self) -> FrictionCompensation {
+        match self {
+            Variant::Observer => FrictionCompensation::Observer,
+            Variant::Feedforward => FrictionCompensation::Feedforward,
+            Variant::Uncompensated | Variant::Frictionless => FrictionCompensation::None,
+        }
+    }
+}
 
 /// One simulation of the reproduction.
 #[derive(Clone, Debug)]
@@ -17,7 +84,8 @@ pub(super) struct RunSpec {
     /// The experiment (scenario stem) it belongs to.
     pub(super) experiment: String,
     pub(super) scenario: Scenario,
-    pub(super) friction: bool,
+    /// Friction and its compensation.
+    pub(super) variant: Variant,
     /// For a single-projection null-space run.
     pub(super) single: Option<Projection>,
 }
@@ -38,19 +106,20 @@ pub(super) fn load(opts: &Options, stem: &str) -> Result<Scenario, ReproduceErro
     Scenario::load(&path).map_err(|e| run_error(stem, e))
 }
 
-/// `base` renamed to `name`, without motor friction unless `friction`, and
-/// edited by `edit`.
+/// `base` renamed to `name`, with the friction and compensation of
+/// `variant`, and edited by `edit`.
 pub(super) fn variant(
     base: &Scenario,
     name: &str,
-    friction: bool,
+    variant: Variant,
     edit: impl FnOnce(&mut ScenarioSpec),
 ) -> Result<Scenario, ReproduceError> {
     let mut spec = base.spec.clone();
     spec.name = Some(name.to_string());
-    if !friction {
+    if !variant.friction() {
         spec.plant.friction_scale = 0.0;
     }
+    spec.plant.friction_compensation = Some(variant.compensation());
     edit(&mut spec);
     Scenario::from_spec(spec, &base.file).map_err(|e| run_error(name, e))
 }
@@ -76,24 +145,30 @@ fn experiment_names(opts: &Options) -> Result<Vec<String>, ReproduceError> {
     Ok(opts.names.clone())
 }
 
-/// Every run of the reproduction: each experiment with and without motor
-/// friction and, for the null space, each projection alone.
+/// Every run of the reproduction: each experiment with the friction
+/// compensated by the observer (primary), uncompensated and without
+/// friction, the damping experiments also with the feed-forward, and for
+/// the null space each projection alone.
 pub(super) fn run_specs(opts: &Options) -> Result<Vec<RunSpec>, ReproduceError> {
     let mut specs = Vec::new();
     for stem in &experiment_names(opts)? {
         let base = load(opts, stem)?;
-        for friction in [true, false] {
-            let suffix = if friction { "" } else { "-nofriction" };
-            let name = format!("{stem}{suffix}");
+        let null = stem == "nullspace";
+        let mut variants = Variant::ALL.to_vec();
+        if !null {
+            variants.insert(1, Variant::Feedforward);
+        }
+        for v in variants {
+            let name = format!("{stem}{}", v.suffix());
             specs.push(RunSpec {
                 name: name.clone(),
                 experiment: stem.clone(),
-                scenario: variant(&base, &name, friction, |_| {})?,
-                friction,
+                scenario: variant(&base, &name, v, |_| {})?,
+                variant: v,
                 single: None,
             });
-            if stem == "nullspace" {
-                specs.extend(single_projection_specs(&base, stem, suffix, friction)?);
+            if null {
+                specs.extend(single_projection_specs(&base, stem, v)?);
             }
         }
     }
@@ -105,8 +180,7 @@ pub(super) fn run_specs(opts: &Options) -> Result<Vec<RunSpec>, ReproduceError> 
 fn single_projection_specs(
     base: &Scenario,
     stem: &str,
-    suffix: &str,
-    friction: bool,
+    v: Variant,
 ) -> Result<Vec<RunSpec>, ReproduceError> {
     let mut specs = Vec::new();
     for (p, pname) in [
@@ -114,8 +188,8 @@ fn single_projection_specs(
         (Projection::N3, "n3"),
         (Projection::N2, "n2"),
     ] {
-        let name = format!("nullspace-{pname}{suffix}");
-        let scenario = variant(base, &name, friction, |s| {
+        let name = format!("nullspace-{pname}{}", v.suffix());
+        let scenario = variant(base, &name, v, |s| {
             s.events.clear();
             s.controller
                 .insert("projection".into(), toml::Value::String(pname.into()));
@@ -124,7 +198,7 @@ fn single_projection_specs(
             name,
             experiment: stem.to_string(),
             scenario,
-            friction,
+            variant: v,
             single: Some(p),
         });
     }
