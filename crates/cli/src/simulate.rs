@@ -39,7 +39,9 @@ pub struct ReproduceArgs {
     scenarios: PathBuf,
     /// Instead of the experiments, sweep a parameter: `stiffness` repeats
     /// the damping experiment over the translational stiffness and compares
-    /// requested with achieved damping per design.
+    /// requested with achieved damping per design; `joint-stiffness`
+    /// repeats Figs. 6 and 7 over the joint stiffness (K × 0.5 to 8, K_S
+    /// following as 1/√K, and the rigid limit).
     #[arg(long, value_name = "PARAMETER")]
     sweep: Option<String>,
 }
@@ -115,18 +117,24 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
         names: args.names.clone(),
     };
     if let Some(p) = &args.sweep {
-        if p != "stiffness" {
-            bail!("--sweep {p}: the sweeps are: stiffness");
-        }
-        let points = impedance_experiments::reproduce::sweep_stiffness(&opts, &progress)?;
+        let (n, stem) = match p.as_str() {
+            "stiffness" => (
+                impedance_experiments::reproduce::sweep_stiffness(&opts, &progress)?.len(),
+                "sweep-stiffness",
+            ),
+            "joint-stiffness" => (
+                impedance_experiments::reproduce::sweep_joint_stiffness(&opts, &progress)?.len(),
+                "sweep-joint-stiffness",
+            ),
+            _ => bail!("--sweep {p}: the sweeps are: stiffness, joint-stiffness"),
+        };
         if let Ok(b) = bars.lock() {
             for pb in b.values() {
                 pb.finish_and_clear();
             }
         }
         outln!(
-            "{} points; wrote {}/sweep-stiffness.md, .json, .png, .svg",
-            points.len(),
+            "{n} points; wrote {}/{stem}.md, .json, .png, .svg",
             args.out.display()
         )?;
         return Ok(());
