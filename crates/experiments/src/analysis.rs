@@ -213,6 +213,13 @@ impl EnergyWeights {
     }
 }
 
+/// A real eigenvalue with its modal amplitudes `|η|`, Cartesian energy
+/// share and shares over the undamped modes (see [`EnergyWeights::content`]).
+type RealCandidate = (Complex<f64>, Vector6<f64>, f64, Vector6<f64>);
+
+/// `Λ` (6 × 6), the Jacobian `J` (6 × 7) and `M̄` (7 × 7).
+type CartesianInertia = (Matrix6<f64>, SMatrix<f64, 6, 7>, SMatrix<f64, 7, 7>);
+
 /// The closed-loop modes of `a` that can be Cartesian modes: each complex
 /// pair, and the real eigenvalues paired greedily (most Cartesian first)
 /// with the real eigenvalue whose modal shape is closest (an overdamped
@@ -226,7 +233,7 @@ fn closed_loop_modes(
 ) -> Vec<ClosedLoopMode> {
     let floor = 0.05 * w.omegas.iter().copied().fold(f64::INFINITY, f64::min);
     let mut modes = Vec::new();
-    let mut reals: Vec<(Complex<f64>, Vector6<f64>, f64, Vector6<f64>)> = Vec::new();
+    let mut reals: Vec<RealCandidate> = Vec::new();
     for &l in eigs {
         let complex = l.im.abs() > 1e-7 * l.norm();
         if (complex && l.im < 0.0) || l.norm() < floor {
@@ -517,7 +524,7 @@ fn cartesian_inertia(
     model: &Model<7>,
     robot: &RobotParams<7>,
     q: &SVector<f64, 7>,
-) -> Result<(Matrix6<f64>, SMatrix<f64, 6, 7>, SMatrix<f64, 7, 7>), String> {
+) -> Result<CartesianInertia, String> {
     let mut data = model.make_data();
     let mut m_bar = *crba(model, &mut data, q);
     reduced_inertia(&mut m_bar, &robot.reduced_motor_inertia());
@@ -594,7 +601,9 @@ pub fn cartesian_mode_ratios(
                 None => (f64::NAN, f64::NAN, 0.0, Vec::new()),
             };
             let eigen_frequency_hz = omega / two_pi;
-            let flagged = !((eigen_frequency_hz / frequency_hz - 1.0).abs() <= FREQUENCY_TOLERANCE);
+            // A NaN frequency (no mode assigned) is flagged too.
+            let near = (eigen_frequency_hz / frequency_hz - 1.0).abs() <= FREQUENCY_TOLERANCE;
+            let flagged = !near;
             ModeRatio {
                 axis: AXES[axis].to_string(),
                 axis_share: modes[m].1[axis],

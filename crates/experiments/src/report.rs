@@ -690,10 +690,10 @@ fn overshoot_pct(modes: &[ModeRatio], axis: &str) -> f64 {
 fn from_factor(points: &[(f64, f64)], target: f64) -> Option<f64> {
     let mut pts = points.to_vec();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let first = match pts
-        .iter()
-        .rposition(|(_, os)| !((os - target).abs() <= OVERSHOOT_POINTS))
-    {
+    let first = match pts.iter().rposition(|(_, os)| {
+        let within = (os - target).abs() <= OVERSHOOT_POINTS;
+        !within
+    }) {
         Some(i) => i + 1,
         None => 0,
     };
