@@ -357,3 +357,102 @@ fn non_finite_readings_give_no_compensation_and_restart_the_observer() {
         assert!(tl.compensation_torque()[0].is_finite());
     }
 }
+
+/// The LWR robot file with its `[torque_loop]` compensation keys replaced by
+/// `keys`, written to a temporary file that names the URDF by its absolute
+/// path; the result of loading it.
+fn load_lwr_with(
+    tag: &str,
+    keys: &str,
+) -> Result<impedance_control::Robot<7>, impedance_control::robot::RobotError> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/lwr");
+    let text = std::fs::read_to_string(dir.join("lwr.toml")).expect("robot file");
+    let urdf = dir.join("lwr.urdf").canonicalize().expect("urdf");
+    let text: String = text
+        .lines()
+        .filter(|l| {
+            ![
+                "friction_compensation",
+                "feedforward_smoothing",
+                "observer_gain",
+            ]
+            .iter()
+            .any(|k| l.starts_with(k))
+        })
+        .map(|l| {
+            if l.starts_with("urdf") {
+                format!("urdf = {:?}", urdf.display().to_string())
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = std::env::temp_dir().join(format!(
+        "impedance-friction-{}-{tag}.toml",
+        std::process::id()
+    ));
+    std::fs::write(&path, format!("{text}\n{keys}\n")).expect("write");
+    let r = impedance_control::robot::load_robot::<7>(&path);
+    std::fs::remove_file(&path).ok();
+    r
+}
+
+#[test]
+fn the_robot_file_selects_the_compensation_and_refuses_an_active_observer() {
+    let r = load_lwr_with(
+        "ok",
+        "friction_compensation = \"observer\"\nobserver_gain = 300.0",
+    )
+    .expect("loads");
+    let c = &r.params.compensation;
+    assert_eq!(c.mode, FrictionCompensation::Observer);
+    assert_eq!(c.nominal_inertia, r.params.b, "B_n defaults to B");
+    assert_eq!(c.coulomb, r.params.coulomb);
+    assert_eq!(c.viscous, r.params.viscous);
+    assert_eq!(r.params.torque_loop().compensation, *c);
+    // B_n = B / 2 with L = 300: L (B − B_n) far above F_v.
+    let b0 = r.params.b[0];
+    let half: Vec<String> = r.params.b.iter().map(|b| format!("{}", 0.5 * b)).collect();
+    let e = load_lwr_with(
+        "active",
+        &format!(
+            "friction_compensation = \"observer\"\nobserver_gain = 300.0\nobserver_inertia = [{}]",
+            half.join(", ")
+        ),
+    )
+    .expect_err("refused")
+    .to_string();
+    assert!(
+        e.contains("torque_loop.observer_inertia[0]") && e.contains("not passive"),
+        "{e} (B = {b0})"
+    );
+    for (tag, keys, key) in [
+        (
+            "mode",
+            "friction_compensation = \"magic\"",
+            "friction_compensation",
+        ),
+        (
+            "gain",
+            "friction_compensation = \"observer\"\nobserver_gain = -1.0",
+            "torque_loop.observer_gain",
+        ),
+        (
+            "nogain",
+            "friction_compensation = \"observer\"",
+            "torque_loop.observer_gain",
+        ),
+        (
+            "smooth",
+            "friction_compensation = \"feedforward\"\nfeedforward_smoothing = 0.0",
+            "torque_loop.feedforward_smoothing",
+        ),
+    ] {
+        let e = load_lwr_with(tag, keys).expect_err(tag).to_string();
+        assert!(
+            e.contains(key) && e.contains("impedance-friction"),
+            "{tag}: {e}"
+        );
+    }
+}
