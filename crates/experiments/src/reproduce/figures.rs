@@ -185,7 +185,7 @@ pub(super) fn sweep(points: &[SweepPoint], designs: &[&str]) -> Figure {
 
 /// Where the joint-stiffness sweep draws the rigid limit on its
 /// `log₂ s` axis.
-const RIGID_LIMIT_X: f64 = 5.0;
+const RIGID_LIMIT_X: f64 = 6.0;
 
 /// The joint-stiffness sweep: the overshoot of the x and z steps (ξ = 0.3)
 /// against `log₂` of the joint-stiffness factor, the rigid limit at
@@ -197,7 +197,7 @@ pub(super) fn joint_stiffness_sweep(
 ) -> Figure {
     let mut fig = Figure::new(
         "Overshoot over the joint stiffness K ← s K (K_S ← K_S/√s, D ← √s D), requested ξ = 0.3",
-        "log₂ s (rigid limit, the reduced model (4), at 5)",
+        "log₂ s (rigid limit, the reduced model (4), at 6)",
         "overshoot [%]",
     );
     let mut idx = 0;
