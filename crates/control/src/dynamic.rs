@@ -536,6 +536,7 @@ fn rigid_params<const N: usize>(model: &Model<N>) -> RobotParams<N> {
         k_s: SVector::zeros(),
         tau_max: SVector::from_fn(|i, _| limits[i].effort),
         qd_max: SVector::from_fn(|i, _| limits[i].velocity),
+        compensation: crate::friction::FrictionCompensationParams::none(),
     }
 }
 

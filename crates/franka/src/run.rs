@@ -1052,6 +1052,7 @@ fn bare_params(torque: &JVec, qd_max: &JVec) -> RobotParams<DOF> {
         k_s: JVec::zeros(),
         tau_max: *torque,
         qd_max: *qd_max,
+        compensation: impedance_control::friction::FrictionCompensationParams::none(),
     }
 }
 
