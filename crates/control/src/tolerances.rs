@@ -36,3 +36,13 @@ pub const PSD_SHIFT: f64 = 1e-12;
 /// Roll-pitch-yaw errors: `|cos(pitch)|` is floored at this value near the
 /// representation's singularity at pitch ±π/2 (flagged as near singular).
 pub const RPY_COS_PITCH_MIN: f64 = 1e-3;
+
+/// A setpoint rotation `R` is accepted if every entry of `RᵀR − I` is
+/// within this value (and `det R > 0`): a float32 rotation (about 1e-7)
+/// passes, a matrix off by a visible scale or shear does not.
+pub const ROTATION_TOL: f64 = 1e-6;
+
+/// Floor of the singularity ridge, relative to the largest diagonal entry
+/// of `Λ⁻¹` in the same block (translational or rotational); see
+/// [`crate::impedance::inertia::singularity_ridge`].
+pub const RIDGE_FLOOR: f64 = 1e-2;

@@ -6,6 +6,7 @@ use nalgebra::{Matrix6, SMatrix};
 
 use super::ImpedanceController;
 use crate::linalg::{gram, Cholesky};
+use crate::tolerances::RIDGE_FLOOR;
 use crate::robot::reduced_inertia;
 
 /// What the inertia step reports.
@@ -20,11 +21,21 @@ pub(super) struct InertiaStep {
 }
 
 /// The singularity ridge on `Λ⁻¹` (kg⁻¹, kg⁻¹·m⁻², world axes), in place:
-/// below `σ_min(J) < σ₀` it adds `δ² (1 − (σ_min/σ₀)²) diag(Λ⁻¹)`, relative
-/// to the diagonal (so unit-consistent across the translational and
-/// rotational blocks), growing smoothly from 0 at `σ_min = σ₀` to `δ²` at
-/// `σ_min = 0`; it keeps `Λ`, the damping and the torques bounded through a
-/// singular configuration. Returns whether it acted.
+/// below `σ_min(J) < σ₀` it adds `δ² (1 − (σ_min/σ₀)²) max(d_k, f_b d̄_b)`
+/// to each diagonal entry `d_k` of `Λ⁻¹`, with `d̄_b` the largest diagonal
+/// entry of the entry's block (translational or rotational) and `f_b` =
+/// [`RIDGE_FLOOR`]. The ridge is relative to the diagonal (so
+/// unit-consistent across the two blocks) and grows smoothly from 0 at
+/// `σ_min = σ₀` to `δ²` at `σ_min = 0`; it keeps `Λ`, the damping and the
+/// torques bounded through a singular configuration. The floor is for the
+/// directions the end effector cannot move in at all: at an exact
+/// singularity where a row of `J` vanishes (the stretched arm, `q = 0`: no
+/// velocity along the arm) the row and column of `Λ⁻¹` are exactly zero,
+/// a ridge relative to them adds nothing and `Λ⁻¹` cannot be factorised;
+/// with the floor such an entry gets `δ² f_b d̄_b`, so that `Λ` stays
+/// below `1 / (δ² f_b d̄_b)` in it (and, with `J` exactly zero there, adds no
+/// torque). Entries above the floor, and every configuration with
+/// `σ_min ≥ σ₀`, are unchanged. Returns whether the ridge acted.
 pub fn singularity_ridge(
     lambda_inv: &mut Matrix6<f64>,
     sigma_min: f64,
@@ -38,8 +49,12 @@ pub fn singularity_ridge(
     let r = sigma_min / sigma_0;
     let delta2 = delta2_max * (1.0 - r * r);
     let raw = *lambda_inv;
-    for k in 0..6 {
-        lambda_inv[(k, k)] += delta2 * raw[(k, k)];
+    for block in [0, 3] {
+        let top = (block..block + 3).fold(0.0_f64, |m, k| m.max(raw[(k, k)]));
+        let floor = RIDGE_FLOOR * top;
+        for k in block..block + 3 {
+            lambda_inv[(k, k)] += delta2 * raw[(k, k)].max(floor);
+        }
     }
     true
 }
