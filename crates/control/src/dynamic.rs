@@ -482,7 +482,10 @@ impl DynController {
     /// `None`).
     ///
     /// # Errors
-    /// [`DynError::Length`].
+    /// [`DynError::Length`]; [`DynError::Config`] naming `rotation` if it is
+    /// not a rotation matrix ([`crate::orientation::is_rotation`]: finite,
+    /// orthonormal within [`crate::tolerances::ROTATION_TOL`], `det = +1`).
+    /// Nothing is changed then.
     pub fn set_setpoint(
         &mut self,
         position: &[f64],
@@ -493,6 +496,15 @@ impl DynController {
         let p: Vector3<f64> = vector("position", position)?;
         check("rotation", rotation, 9)?;
         let r = Matrix3::from_row_slice(rotation);
+        if !crate::orientation::is_rotation(&r) {
+            return Err(DynError::Config(ConfigError::Invalid {
+                key: "rotation",
+                reason: format!(
+                    "{rotation:?} is not a rotation matrix (RᵀR = I within {:e}, det R = +1)",
+                    crate::tolerances::ROTATION_TOL
+                ),
+            }));
+        }
         let six = |what, v: Option<&[f64]>| v.map_or(Ok(Vector6::zeros()), |v| vector(what, v));
         let (v_d, a_d) = (six("twist", twist)?, six("acceleration", acceleration)?);
         crate::dof_match!(&mut self.0, ControllerInner, s => {

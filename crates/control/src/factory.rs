@@ -309,7 +309,8 @@ pub enum AnyController<const N: usize> {
     GravityPd(Box<GravityPd<N>>),
 }
 
-/// A command of [`AnyController`]; one for the other controller is ignored.
+/// A command of [`AnyController`]; one for the other controller is refused
+/// by [`Controller::apply`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum AnyCommand {
     /// For the impedance controller.
@@ -350,7 +351,20 @@ impl<const N: usize> Controller<N> for AnyController<N> {
         match (self, command) {
             (AnyController::Impedance(c), AnyCommand::Impedance(e)) => c.apply(e),
             (AnyController::GravityPd(c), AnyCommand::GravityPd(e)) => c.apply(e),
-            _ => Ok(()),
+            (c, AnyCommand::Impedance(_)) => Err(ConfigError::Invalid {
+                key: "[[events]]",
+                reason: format!(
+                    "an event of the impedance controller (projection, damping, law, xi, stiffness), but the controller is {}",
+                    c.type_name()
+                ),
+            }),
+            (c, AnyCommand::GravityPd(_)) => Err(ConfigError::Invalid {
+                key: "type",
+                reason: format!(
+                    "an event of the gravity_pd controller (type = \"gains\" or \"gravity\"), but the controller is {}",
+                    c.type_name()
+                ),
+            }),
         }
     }
 

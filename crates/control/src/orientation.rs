@@ -25,7 +25,23 @@ use serde::Deserialize;
 use impedance_rbd::spatial::skew;
 use impedance_rbd::Placement;
 
-use crate::tolerances::RPY_COS_PITCH_MIN;
+use crate::tolerances::{ROTATION_TOL, RPY_COS_PITCH_MIN};
+
+/// Whether `r` is a rotation matrix: finite, `RᵀR = I` entry by entry within
+/// [`ROTATION_TOL`], and `det R = +1` (not a reflection). A setpoint
+/// orientation that is not one has no orientation error to regulate.
+#[inline]
+pub fn is_rotation(r: &Matrix3<f64>) -> bool {
+    let (a, b, c) = (r.column(0), r.column(1), r.column(2));
+    let off = a.dot(&b).abs().max(a.dot(&c).abs()).max(b.dot(&c).abs());
+    let unit = (a.norm_squared() - 1.0)
+        .abs()
+        .max((b.norm_squared() - 1.0).abs())
+        .max((c.norm_squared() - 1.0).abs());
+    // With orthonormal columns det R = ±1: its sign separates a rotation
+    // from a reflection. NaN fails every comparison.
+    off <= ROTATION_TOL && unit <= ROTATION_TOL && a.cross(&b).dot(&c) > 0.0
+}
 
 /// The coordinates in which the orientation error is expressed (a choice
 /// of representation, the config key `orientation`).
@@ -71,9 +87,40 @@ impl PoseError {
     }
 }
 
-/// Rotation vector of a rotation matrix (the logarithm map `log(R)`), rad.
+/// Rotation vector of a rotation matrix (the logarithm map `log(R)`), rad:
+/// `θ a` with `2 sin θ · a = vee(R − Rᵀ)` and `2 cos θ + 1 = tr R`, the
+/// angle by `atan2` (accurate at small angles, never NaN for a matrix that
+/// rounding has taken slightly off the rotations, where `acos` of the trace
+/// is NaN), the axis near `θ = π` from the symmetric part
+/// `(R + Rᵀ)/2 − cos θ I = (1 − cos θ) a aᵀ`.
 pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
-    Rotation3::from_matrix_unchecked(*r).scaled_axis()
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    let s = 0.5 * v.norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    let theta = s.atan2(c);
+    if c > -0.5 {
+        // θ < 2π/3: sin θ is well away from 0 or θ is small, where
+        // θ / sin θ → 1.
+        let k = if s > 0.0 { theta / (2.0 * s) } else { 0.5 };
+        return v * k;
+    }
+    let b = (r + r.transpose()) * 0.5 - Matrix3::from_diagonal_element(c);
+    let i = (0..3)
+        .max_by(|&x, &y| b[(x, x)].total_cmp(&b[(y, y)]))
+        .unwrap_or(0);
+    let norm = (b[(i, i)] * (1.0 - c)).sqrt();
+    if norm.is_nan() || norm <= 0.0 {
+        return Vector3::zeros();
+    }
+    let mut a = b.column(i) / norm;
+    if a.dot(&v) < 0.0 {
+        a = -a;
+    }
+    a * theta
 }
 
 /// Cartesian error `e_x = [p − p_d; log(R R_dᵀ)]` of the pose `x` against
@@ -173,6 +220,53 @@ mod tests {
             rpy_to_matrix(rpy[0], rpy[1], rpy[2]),
             Vector3::new(p[0], p[1], p[2]),
         )
+    }
+
+    /// The log map inverts Rodrigues' formula (nalgebra's exponential map)
+    /// over the whole range of angles, small and near π included, and stays
+    /// finite where rounding puts the trace above 3 (where `acos` of it, as
+    /// in nalgebra's `scaled_axis`, is NaN).
+    #[test]
+    fn rotation_vector_inverts_the_exponential_map() {
+        let axes = [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.3, -0.8, 0.52).normalize(),
+            Vector3::new(-0.2, 0.1, -0.97).normalize(),
+        ];
+        for a in axes {
+            for theta in [0.0, 1e-12, 1e-8, 1e-3, 0.5, 2.0, 2.2, 3.0, 3.14, std::f64::consts::PI] {
+                let w = a * theta;
+                let r = Rotation3::from_scaled_axis(w).into_inner();
+                let back = rotation_vector(&r);
+                let err = (back - w).norm();
+                assert!(err <= 1e-12 + 1e-9 * theta, "θ = {theta}: {back:?} vs {w:?}");
+            }
+        }
+        // tr R = 3 + 4e-16, a tiny rotation off by rounding: NaN through acos.
+        let mut r = Matrix3::<f64>::identity();
+        r[(0, 0)] = 1.0 + 4e-16;
+        r[(1, 0)] = 1e-12;
+        r[(0, 1)] = -1e-12;
+        assert!(Rotation3::from_matrix_unchecked(r).scaled_axis().z.is_nan());
+        let v = rotation_vector(&r);
+        assert!((v - Vector3::new(0.0, 0.0, 1e-12)).norm() < 1e-20, "{v:?}");
+    }
+
+    #[test]
+    fn a_rotation_is_told_from_other_matrices() {
+        let r = rpy_to_matrix(0.3, -0.5, 1.1);
+        assert!(is_rotation(&r));
+        // Float32 round-off passes.
+        assert!(is_rotation(&r.map(|x| f64::from(x as f32))));
+        assert!(!is_rotation(&(r * 1.01)), "a scaled rotation");
+        assert!(!is_rotation(&(-r)), "a reflection (det = −1)");
+        let mut shear = r;
+        shear[(0, 1)] += 1e-3;
+        assert!(!is_rotation(&shear));
+        assert!(!is_rotation(&Matrix3::zeros()));
+        let mut nan = r;
+        nan[(2, 2)] = f64::NAN;
+        assert!(!is_rotation(&nan));
     }
 
     /// `ė = T ṽ`: finite differences of the error along a rotation of `x`.

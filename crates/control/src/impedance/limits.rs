@@ -45,10 +45,15 @@ impl<const N: usize> ImpedanceController<N> {
     }
 
     /// Falls back to gravity compensation `τ_d = g(q)` of the last finite
-    /// `q` (zero torque if that is not finite), within the torque and
-    /// torque-rate limits, flagged in the diagnostics.
+    /// measured `q` (zero torque before there is one, or if `g` is not
+    /// finite), within the torque and torque-rate limits, flagged in the
+    /// diagnostics.
     pub(super) fn fallback(&mut self, out: &mut Output<N>) {
-        let g = *gravity(&self.model, &mut self.data, &self.q_last_finite);
+        let g = if self.has_pose {
+            *gravity(&self.model, &mut self.data, &self.q_last_finite)
+        } else {
+            SVector::zeros()
+        };
         let tau = if g.iter().all(|x| x.is_finite()) {
             g
         } else {

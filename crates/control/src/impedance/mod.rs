@@ -20,8 +20,13 @@
 //! 8. `τ_d = Jᵀ (F + F_cmd) + C q̇ + g + N τ_N` (20), (14), then the limits (`limits.rs`);
 //! 9. diagnostics.
 //!
-//! A non-finite input, or a failure inside the cycle, yields gravity
-//! compensation of the last finite `q`, flagged and counted; never a NaN.
+//! A non-finite input (or an `x_d` whose rotation is not a rotation
+//! matrix), or a failure inside the cycle (a factorisation, a torque or
+//! storage that overflowed), yields gravity compensation of the last finite
+//! `q`, flagged and counted; never a NaN. Before any finite `q` (no
+//! [`ImpedanceController::reset`], a first input with a NaN position) the
+//! fallback is zero torque: the controller does not know the pose to
+//! compensate.
 
 pub mod inertia;
 pub mod laws;
@@ -161,6 +166,8 @@ pub struct ImpedanceController<const N: usize> {
     tau_prev: SVector<f64, N>,
     tau_prev_valid: bool,
     q_last_finite: SVector<f64, N>,
+    /// Whether `q_last_finite` holds a measured pose (from `reset` or an input).
+    has_pose: bool,
     /// The period of this cycle, s (measured, or the configured one).
     dt: f64,
     terms: CycleTerms<N>,
@@ -216,6 +223,7 @@ impl<const N: usize> ImpedanceController<N> {
             tau_prev: SVector::zeros(),
             tau_prev_valid: false,
             q_last_finite: SVector::zeros(),
+            has_pose: false,
             dt: settings.period,
             terms: CycleTerms {
                 m_bar: SMatrix::zeros(),
@@ -247,6 +255,7 @@ impl<const N: usize> ImpedanceController<N> {
     pub fn reset(&mut self, q: &SVector<f64, N>, _qd: &SVector<f64, N>) {
         if q.iter().all(|x| x.is_finite()) {
             self.q_last_finite = *q;
+            self.has_pose = true;
         }
         self.gains_settled = true;
         self.svd = WarmSvd::default();
@@ -371,29 +380,34 @@ impl<const N: usize> ImpedanceController<N> {
 
     /// One control cycle: `out.tau_d` (N·m) from the measured joint state
     /// and the setpoint of `input`, over its measured period. No
-    /// allocation, no I/O, no panic; a non-finite input or an internal
-    /// failure gives the fallback ([`Diagnostics::fallback`]).
+    /// allocation, no I/O, no panic; a non-finite input, an `x_d` rotation
+    /// that is not a rotation matrix (within
+    /// [`crate::tolerances::ROTATION_TOL`]) or an internal failure gives
+    /// the fallback ([`Diagnostics::fallback`]).
     pub fn update(&mut self, input: &Input<N>, out: &mut Output<N>) {
         self.dt = input.period_or(self.settings.period);
         self.diag.cycles += 1;
         self.diag.fallback = false;
-        if !input_is_finite(input) {
+        if !input_is_usable(input) {
             self.diag.rejected_inputs += 1;
             if input.q.iter().all(|x| x.is_finite()) {
                 self.q_last_finite = input.q;
+                self.has_pose = true;
             }
             self.fallback(out);
             return;
         }
         self.q_last_finite = input.q;
-        if !self.cycle(input, out) || out.tau_d.iter().any(|x| !x.is_finite()) {
+        self.has_pose = true;
+        if !self.cycle(input, out) {
             self.diag.internal_failures += 1;
             self.fallback(out);
         }
     }
 
     /// The steps of one cycle (see the module documentation); `false` if a
-    /// factorisation fails.
+    /// factorisation fails or the torque or the storage is not finite
+    /// (nothing is emitted then).
     fn cycle(&mut self, input: &Input<N>, out: &mut Output<N>) -> bool {
         all_terms_with_coriolis(&self.model, &mut self.data, &input.q, &input.qd);
         let Some(inertia) = self.cartesian_inertia() else {
@@ -424,9 +438,12 @@ impl<const N: usize> ImpedanceController<N> {
         self.terms.tau_null = null.tau_null;
         let j = &self.data.j;
         let tau = j.tr_mul(&(self.terms.f + input.f_cmd)) + self.data.nle + null.tau_null;
+        let storage = 0.5 * self.terms.v_err.dot(&u) + 0.5 * pe.e.dot(&ke);
+        if !(tau.sum() + storage).is_finite() {
+            return false;
+        }
         self.emit(tau, out);
         self.track_null_direction(&null.n1_direction);
-        let storage = 0.5 * self.terms.v_err.dot(&u) + 0.5 * pe.e.dot(&ke);
         self.record(&inertia, &pe, storage, &null);
         out.diagnostics = self.diag;
         true
@@ -536,17 +553,24 @@ pub const IMPEDANCE_DIAGNOSTICS: [&str; 14] = [
     "fallback[0/1]",
 ];
 
-/// Whether every signal the controller uses is finite (the time stamp and
-/// the measured torque are not used by it).
-fn input_is_finite<const N: usize>(input: &Input<N>) -> bool {
-    input.q.iter().all(|x| x.is_finite())
-        && input.qd.iter().all(|x| x.is_finite())
-        && input.x_d.rot.iter().all(|x| x.is_finite())
-        && input.x_d.trans.iter().all(|x| x.is_finite())
-        && input.v_d.iter().all(|x| x.is_finite())
-        && input.a_d.iter().all(|x| x.is_finite())
-        && input.f_ext.is_none_or(|f| f.iter().all(|x| x.is_finite()))
-        && input.f_cmd.iter().all(|x| x.is_finite())
+/// Whether the signals the controller uses (the time stamp and the
+/// measured torque are not used by it) are finite and the rotation of `x_d`
+/// is a rotation matrix ([`crate::orientation::is_rotation`]). Finite means
+/// that their sum is: a NaN or an infinity anywhere makes it NaN or
+/// infinite, and so do values so large (near `f64::MAX`) that they overflow
+/// together, which no measurement or setpoint can be. One addition per
+/// value, without a branch.
+#[inline]
+fn input_is_usable<const N: usize>(input: &Input<N>) -> bool {
+    let sum = input.q.sum()
+        + input.qd.sum()
+        + input.x_d.rot.sum()
+        + input.x_d.trans.sum()
+        + input.v_d.sum()
+        + input.a_d.sum()
+        + input.f_cmd.sum()
+        + input.f_ext.map_or(0.0, |f| f.sum());
+    sum.is_finite() && crate::orientation::is_rotation(&input.x_d.rot)
 }
 
 impl<const N: usize> Controller<N> for ImpedanceController<N> {
