@@ -10,7 +10,7 @@ use impedance_control::dof::MAX_DOF;
 use impedance_control::{AnyController, AnyFactory};
 
 use crate::error::SimError;
-use crate::runner::{BenchSim, Log, Progress, Run, Summary};
+use crate::runner::{BenchSim, Log, LogMode, Progress, Run, Summary};
 use crate::scenario::{Scenario, ScenarioSpec};
 
 type AnyRun<const N: usize> = Run<N, AnyController<N>>;
@@ -32,13 +32,26 @@ pub struct DynSimulator(RunInner);
 
 impl DynSimulator {
     /// Sets up a checked scenario: loads its robot (choosing the size from
-    /// the robot file), builds the simulator and the controller.
+    /// the robot file), builds the simulator and the controller, checks the
+    /// events; the log is kept in memory ([`DynSimulator::log`]), at most
+    /// [`crate::runner::MAX_LOG_VALUES`] values.
     ///
     /// # Errors
-    /// Any input error, naming the file and the key.
+    /// Any input error, naming the file and the key;
+    /// [`SimError::LogTooLarge`] for a run whose log would not fit.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        Self::with_log(scenario, LogMode::Memory)
+    }
+
+    /// As [`DynSimulator::new`], with the log in memory or streamed to the
+    /// CSV by [`DynSimulator::run_to_dir`] ([`LogMode::Stream`]: bounded
+    /// memory, any duration).
+    ///
+    /// # Errors
+    /// As [`DynSimulator::new`].
+    pub fn with_log(scenario: &Scenario, mode: LogMode) -> Result<Self, SimError> {
         let dof = scenario.dof()?;
-        impedance_control::dof_build!(dof, RunInner, N => AnyRun::<N>::new::<AnyFactory>(scenario),
+        impedance_control::dof_build!(dof, RunInner, N => AnyRun::<N>::with_log::<AnyFactory>(scenario, mode),
             otherwise => Err(unsupported(scenario, dof)))
         .map(DynSimulator)
     }
@@ -125,7 +138,8 @@ impl DynSimulator {
         impedance_control::dof_match!(&mut self.0, RunInner, r => r.run_to_dir(out_dir, progress))
     }
 
-    /// The log: column names with units ([`Log::columns`]) and rows.
+    /// The log: column names with units ([`Log::columns`]) and rows (with
+    /// [`LogMode::Stream`], only those not yet written to the CSV).
     pub fn log(&self) -> &Log {
         impedance_control::dof_match!(&self.0, RunInner, r => &r.log)
     }
@@ -138,6 +152,16 @@ impl DynSimulator {
     /// Events the controller refused, in the order they came.
     pub fn event_errors(&self) -> &[String] {
         impedance_control::dof_match!(&self.0, RunInner, r => &r.event_errors)
+    }
+
+    /// Controller cycles whose output was the controller's fallback.
+    pub fn fallback_cycles(&self) -> u64 {
+        impedance_control::dof_match!(&self.0, RunInner, r => r.fallback_cycles())
+    }
+
+    /// The first non-finite logged value or statistic as an error, if any.
+    pub fn non_finite_log(&self) -> Option<SimError> {
+        impedance_control::dof_match!(&self.0, RunInner, r => r.non_finite_log())
     }
 }
 

@@ -5,14 +5,29 @@ use thiserror::Error;
 /// Everything that can go wrong while loading or running a simulation.
 ///
 /// Input errors name the file and the key (`rates.plant`, `faults[2].start`);
-/// run-time errors name the simulated time and the plant step.
+/// run-time errors name the simulated time and the plant step. Two kinds of
+/// failure: the inputs cannot be used ([`SimError::Io`] reading a file,
+/// [`SimError::Toml`], [`SimError::Invalid`], [`SimError::Urdf`],
+/// [`SimError::Unstable`], [`SimError::Controller`],
+/// [`SimError::LogTooLarge`]), or the run or its outputs failed
+/// ([`SimError::Output`], [`SimError::NonFinite`], [`SimError::Dynamics`],
+/// [`SimError::NonFiniteLog`]); [`SimError::is_input`] tells them apart.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum SimError {
-    /// A file could not be read or written.
+    /// An input file (scenario, robot file, URDF) could not be read.
     #[error("{path}: {message}")]
     Io {
         /// The file.
+        path: String,
+        /// What the operating system said.
+        message: String,
+    },
+    /// An output (the CSV, `summary.json`, the output folder) could not be
+    /// written.
+    #[error("{path}: {message}")]
+    Output {
+        /// The file or folder.
         path: String,
         /// What the operating system said.
         message: String,
@@ -39,8 +54,10 @@ pub enum SimError {
     /// The URDF named by a robot file could not be loaded.
     #[error("{0}")]
     Urdf(String),
-    /// The integration step is too long for the stiffest mode of the plant.
-    #[error("{file}: `{key}` = {dt:e} s violates the {integrator} stability bound: {detail}; use dt <= {dt_max:e} s ({rate_min:.0} Hz or faster)")]
+    /// The integration step is too long for the stiffest mode of the plant
+    /// (`key` is `integrator` where the file sets no step and no default
+    /// rate up to the limit satisfies the bound).
+    #[error("{file}: `{key}` = {dt:.4e} s violates the {integrator} stability bound: {detail}; use dt <= {dt_max:.4e} s ({} Hz or faster)", crate::stability::fmt_number(*rate_min, 0))]
     Unstable {
         /// The scenario file.
         file: String,
@@ -77,6 +94,31 @@ pub enum SimError {
         /// Which quantity.
         what: &'static str,
     },
+    /// The in-memory log of the run would exceed [`crate::runner::MAX_LOG_VALUES`]
+    /// values; refused before anything is allocated.
+    #[error("{file}: `duration`: the log would hold {rows} rows of {columns} columns, more than the {limit} values (8 bytes each) a log in memory may hold; raise `log.decimation`, log fewer `log.channels` or shorten the run (`impedance simulate` writes the log to disk as it runs and has no such limit)")]
+    LogTooLarge {
+        /// The scenario file.
+        file: String,
+        /// Rows the run would log.
+        rows: u64,
+        /// Columns per row.
+        columns: usize,
+        /// [`crate::runner::MAX_LOG_VALUES`].
+        limit: usize,
+    },
+    /// Logged values became NaN or infinite (the plant state stayed
+    /// finite), where a caller needs every value finite (`bench sim`,
+    /// `reproduce`).
+    #[error("{values} non-finite values in the log, the first at t = {t} s in `{column}`")]
+    NonFiniteLog {
+        /// Time of the first, s.
+        t: f64,
+        /// Column of the first.
+        column: String,
+        /// How many values.
+        values: u64,
+    },
     /// The joint-space inertia could not be factorised during the run.
     #[error("the inertia matrix is not positive definite at t = {t} s (plant step {step})")]
     Dynamics {
@@ -97,11 +139,31 @@ impl SimError {
         }
     }
 
-    /// An [`SimError::Io`] for `path`.
+    /// An [`SimError::Io`] (reading an input) for `path`.
     pub fn io(path: &std::path::Path, e: &std::io::Error) -> Self {
         SimError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         }
+    }
+
+    /// An [`SimError::Output`] (writing an output) for `path`.
+    pub fn output(path: &std::path::Path, e: &std::io::Error) -> Self {
+        SimError::Output {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    /// Whether the error is about the inputs (they cannot be used as
+    /// given) rather than a failure of the run or of writing its outputs.
+    pub fn is_input(&self) -> bool {
+        !matches!(
+            self,
+            SimError::Output { .. }
+                | SimError::NonFinite { .. }
+                | SimError::Dynamics { .. }
+                | SimError::NonFiniteLog { .. }
+        )
     }
 }

@@ -18,8 +18,10 @@
 //!   1 to 12 joints behind one type.
 //! - [`runner`]: [`run_scenario`] (CSV + `summary.json`) and [`bench_sim`].
 //!
-//! Default integrator and step: RK4 at 9 kHz (3 plant steps per 3 kHz
-//! torque-loop tick). For the LWR-like arm its stability bound is set by the
+//! Default integrator and step: RK4 at the lowest multiple of the
+//! torque-loop rate that the robot's stability bound allows (see
+//! [`scenario`]); for the LWR-like arm 9 kHz (3 plant steps per 3 kHz
+//! torque-loop tick). Its stability bound is set by the
 //! real eigenvalue `≈ −2.0·10⁴ s⁻¹` of link 7 against its joint damping
 //! (8.6 kHz minimum with the safety factor); the bench run (10 s, 40 mm
 //! setpoint steps) stays within ~6e-8 rad of a 36 kHz run at ~35× real time,
@@ -50,8 +52,8 @@ pub use impedance_control::{
 pub use plant::{Energy, Integrator, Plant, PlantMode, PlantState};
 pub use robot::{load_robot, robot_dof, Robot, RobotParams};
 pub use runner::{
-    bench_sim, default_bench_scenario, run_scenario, run_scenario_file, BenchSim, Log, Progress,
-    Run, RunStats, Summary,
+    bench_sim, default_bench_scenario, run_scenario, run_scenario_file, BenchSim, Log, LogMode,
+    NonFiniteReport, Progress, Run, RunStats, Summary, MAX_LOG_VALUES,
 };
 pub use scenario::{Scenario, ScenarioSpec};
 pub use sim::{InitialState, JointReading, Schedule, Simulator, Truth};

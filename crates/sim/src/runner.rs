@@ -27,6 +27,30 @@ pub struct Progress {
     pub duration: f64,
 }
 
+/// Most values an in-memory log may hold: `2²⁵` (256 MiB of `f64`). A run
+/// whose log would hold more is refused when it is set up
+/// ([`SimError::LogTooLarge`]) unless it streams its log to disk
+/// ([`LogMode::Stream`], what `impedance simulate` does). At 1 kHz with the
+/// 81 columns of every channel of a 7-joint impedance run that is about
+/// 410 s of simulated time without decimation.
+pub const MAX_LOG_VALUES: usize = 1 << 25;
+
+/// Rows a streaming log holds before [`Run::run_to_dir`] writes them out.
+pub const STREAM_ROWS: usize = 512;
+
+/// Where the rows of a run's log go.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LogMode {
+    /// Every row stays in memory ([`Run::log`], `DynSimulator::log`), at
+    /// most [`MAX_LOG_VALUES`] values.
+    #[default]
+    Memory,
+    /// The log holds [`STREAM_ROWS`] rows at a time, which
+    /// [`Run::run_to_dir`] appends to the CSV as they fill: memory bounded
+    /// whatever the duration. After the run the log holds none of them.
+    Stream,
+}
+
 /// The logged signals: a header and a preallocated row-major table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Log {
@@ -34,9 +58,65 @@ pub struct Log {
     pub columns: Vec<String>,
     data: Vec<f64>,
     rows: usize,
+    /// Rows `data` has room for.
+    capacity: usize,
+    /// Rows logged since the start, including those written out and cleared.
+    total: u64,
     groups: Vec<Group>,
     n_diag: usize,
+    /// Simulator channels after the controller's diagnostics.
+    n_sim_diag: usize,
 }
+
+/// Names of the simulator's own diagnostic channels, logged after the
+/// controller's in the `diagnostics` channel: events the controller refused
+/// so far.
+pub const SIM_DIAGNOSTICS: [&str; 1] = ["events_rejected[count]"];
+
+/// Non-finite values written or summarised in a run: the flag behind
+/// `"status": "non_finite"` of `summary.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct NonFiniteReport {
+    /// Logged values that were NaN or infinite.
+    pub values: u64,
+    /// Log rows holding at least one.
+    pub rows: u64,
+    /// Controller ticks whose error or extreme statistics (`stats`) were not
+    /// finite.
+    pub stats_ticks: u64,
+    /// Time of the first, s.
+    pub first_t: Option<f64>,
+    /// Where the first was: a CSV column or a statistic.
+    pub first: Option<String>,
+    /// Fields of the summary that are not finite (JSON writes them as `null`).
+    pub summary_fields: Vec<String>,
+}
+
+impl NonFiniteReport {
+    /// Whether anything was not finite.
+    pub fn any(&self) -> bool {
+        self.values > 0 || self.stats_ticks > 0 || !self.summary_fields.is_empty()
+    }
+}
+
+/// Where the first non-finite value of a run was, without allocating.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct NonFiniteCount {
+    values: u64,
+    rows: u64,
+    stats_ticks: u64,
+    /// Time and column (or `STAT_NAMES` index as `usize::MAX - i`).
+    first: Option<(f64, usize)>,
+}
+
+/// The statistics checked for finiteness at every controller tick.
+const STAT_NAMES: [&str; 5] = [
+    "stats.pos_error",
+    "stats.rot_error",
+    "stats.force",
+    "stats.velocity_ratio",
+    "stats.torque_ratio",
+];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Group {
@@ -56,7 +136,9 @@ enum Group {
 }
 
 impl Log {
-    fn new(channels: &[String], n: usize, diagnostics: &[String], capacity: usize) -> Self {
+    /// The header of `channels` (the controller's diagnostics under
+    /// `diagnostics`, followed by [`SIM_DIAGNOSTICS`]), without room for rows.
+    fn header(channels: &[String], n: usize, diagnostics: &[String]) -> Self {
         let mut columns = vec!["t[s]".to_string()];
         let mut groups = Vec::new();
         let joint = |columns: &mut Vec<String>, name: &str, unit: &str| {
@@ -120,24 +202,43 @@ impl Log {
                 }
                 _ => {
                     columns.extend(diagnostics.iter().cloned());
+                    columns.extend(SIM_DIAGNOSTICS.iter().map(|s| s.to_string()));
                     Group::Diagnostics
                 }
             };
             groups.push(g);
         }
-        let cols = columns.len();
         Self {
             columns,
-            data: vec![0.0; cols * capacity],
+            data: Vec::new(),
             rows: 0,
+            capacity: 0,
+            total: 0,
             groups,
             n_diag: diagnostics.len(),
+            n_sim_diag: SIM_DIAGNOSTICS.len(),
         }
     }
 
-    /// Number of rows logged.
+    /// Number of rows held (in a streaming log: those not yet written out).
     pub fn rows(&self) -> usize {
         self.rows
+    }
+
+    /// Number of rows logged since the start of the run, including those a
+    /// streaming log has written out.
+    pub fn total_rows(&self) -> u64 {
+        self.total
+    }
+
+    /// Whether the log has no room for another row.
+    pub fn is_full(&self) -> bool {
+        self.rows >= self.capacity
+    }
+
+    /// Forgets the rows held (after a streaming log wrote them out).
+    fn clear(&mut self) {
+        self.rows = 0;
     }
 
     /// Row `r`.
@@ -156,16 +257,19 @@ impl Log {
         (0..self.rows).map(move |r| self.row(r)[c])
     }
 
+    /// Appends a row (dropped if the log is full) and returns its number of
+    /// non-finite values and the column of the first. No allocation.
     fn push<const N: usize, C: Controller<N>>(
         &mut self,
         sim: &Simulator<N>,
         controller: &C,
         e_x: &Vector6<f64>,
-    ) {
+        events_rejected: usize,
+    ) -> (u64, usize) {
         let c = self.columns.len();
         let n_diag = self.n_diag;
-        if (self.rows + 1) * c > self.data.len() {
-            return;
+        if self.rows >= self.capacity {
+            return (0, 0);
         }
         let row = &mut self.data[self.rows * c..(self.rows + 1) * c];
         row[0] = sim.time();
@@ -200,34 +304,99 @@ impl Log {
                 Group::Diagnostics => {
                     controller.diagnostics(&mut row[k..k + n_diag]);
                     k += n_diag;
+                    row[k] = events_rejected as f64;
+                    k += self.n_sim_diag;
                 }
             }
         }
         self.rows += 1;
+        self.total += 1;
+        let mut bad = 0;
+        let mut first = 0;
+        for (i, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                if bad == 0 {
+                    first = i;
+                }
+                bad += 1;
+            }
+        }
+        (bad, first)
     }
 
-    /// Writes the table as CSV (header row, then one line per row).
+    /// Writes the header line of the CSV: the column names separated by
+    /// commas, a name holding a comma, a quote or a line break in double
+    /// quotes (RFC 4180: `"design[0=const,1=fact,2=dd]"`), so that a CSV
+    /// reader splits the header like the rows.
     ///
     /// # Errors
-    /// The file cannot be written.
-    pub fn write_csv(&self, path: &Path) -> Result<(), SimError> {
-        let f = std::fs::File::create(path).map_err(|e| SimError::io(path, &e))?;
-        let mut w = std::io::BufWriter::new(f);
-        let io = |e: std::io::Error| SimError::io(path, &e);
-        writeln!(w, "{}", self.columns.join(",")).map_err(io)?;
-        for r in 0..self.rows {
-            let row = self.row(r);
-            for (i, v) in row.iter().enumerate() {
-                if i > 0 {
-                    w.write_all(b",").map_err(io)?;
-                }
-                write!(w, "{v}").map_err(io)?;
+    /// What the writer reports.
+    pub fn write_csv_header(&self, w: &mut impl Write) -> std::io::Result<()> {
+        for (i, name) in self.columns.iter().enumerate() {
+            if i > 0 {
+                w.write_all(b",")?;
             }
-            w.write_all(b"\n").map_err(io)?;
+            if name.contains([',', '"', '\n', '\r']) {
+                write!(w, "\"{}\"", name.replace('"', "\"\""))?;
+            } else {
+                w.write_all(name.as_bytes())?;
+            }
         }
-        w.flush().map_err(io)?;
+        w.write_all(b"\n")
+    }
+
+    /// Writes rows `from..` of the table as CSV lines, each number in the
+    /// shortest form that reads back to the same `f64` ([`write_number`]).
+    ///
+    /// # Errors
+    /// What the writer reports.
+    pub fn write_csv_rows(&self, w: &mut impl Write, from: usize) -> std::io::Result<()> {
+        let mut buf = String::with_capacity(64);
+        for r in from..self.rows {
+            for (i, v) in self.row(r).iter().enumerate() {
+                if i > 0 {
+                    w.write_all(b",")?;
+                }
+                write_number(w, *v, &mut buf)?;
+            }
+            w.write_all(b"\n")?;
+        }
         Ok(())
     }
+
+    /// Writes the table as CSV (header line, then one line per row; see
+    /// [`Log::write_csv_header`] and [`Log::write_csv_rows`]).
+    ///
+    /// # Errors
+    /// The file cannot be written ([`SimError::Output`]).
+    pub fn write_csv(&self, path: &Path) -> Result<(), SimError> {
+        let f = std::fs::File::create(path).map_err(|e| SimError::output(path, &e))?;
+        let mut w = std::io::BufWriter::new(f);
+        self.write_csv_header(&mut w)
+            .and_then(|()| self.write_csv_rows(&mut w, 0))
+            .and_then(|()| w.flush())
+            .map_err(|e| SimError::output(path, &e))
+    }
+}
+
+/// Writes `v` in the shortest decimal form that reads back to the same
+/// `f64`: the shorter of Rust's `{}` (positional) and `{:e}` (exponent)
+/// forms, both the shortest round-trip digits (`0.001`, `1.5e-21`, `-0`,
+/// `123456`, `1e20`; `NaN`, `inf`, `-inf` for non-finite values). `buf` is
+/// scratch space.
+///
+/// # Errors
+/// What the writer reports.
+pub fn write_number(w: &mut impl Write, v: f64, buf: &mut String) -> std::io::Result<()> {
+    use std::fmt::Write as _;
+    buf.clear();
+    // Writing into a String cannot fail.
+    let _ = write!(buf, "{v}");
+    let plain = buf.len();
+    let _ = write!(buf, "{v:e}");
+    let (a, b) = buf.split_at(plain);
+    let text = if b.len() < a.len() { b } else { a };
+    w.write_all(text.as_bytes())
 }
 
 /// Errors and extremes tracked over a run (true signals, at controller ticks).
@@ -286,7 +455,10 @@ pub struct RatesSummary {
 /// What a run did: the contents of `summary.json`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Summary {
-    /// `completed` or `failed`.
+    /// `completed`; `failed` (the run stopped: `error` says why); or
+    /// `non_finite` (the run reached its end but wrote or summarised NaN or
+    /// infinite values: `non_finite` counts them and says where the first
+    /// was).
     pub status: String,
     /// The error of a failed run.
     pub error: Option<String>,
@@ -308,6 +480,9 @@ pub struct Summary {
     pub integrator: String,
     /// Plant step, s.
     pub dt: f64,
+    /// What set the plant step: `integrator.rate`, `integrator.dt`, or
+    /// `stability bound` (the default, see [`crate::scenario`]).
+    pub step_from: String,
     /// Largest stable step by the bound of [`crate::stability`], s.
     pub dt_max: f64,
     /// Highest undamped joint mode at the initial state, Hz.
@@ -326,18 +501,33 @@ pub struct Summary {
     pub realtime_factor: f64,
     /// The CSV written (empty if none).
     pub csv: String,
-    /// CSV rows.
+    /// CSV rows (after the header).
     pub rows: usize,
-    /// CSV columns.
+    /// CSV columns: the fields of the header and of every row.
     pub columns: usize,
     /// Controller cycles run.
     pub controller_cycles: u64,
     /// Controller cycles lost.
     pub lost_cycles: u64,
-    /// Controller events applied.
+    /// Controller cycles whose output was the controller's fallback
+    /// (gravity compensation or zero torque, flagged by the controller: a
+    /// rejected input or a failure inside the cycle).
+    pub fallback_cycles: u64,
+    /// Time of the first fallback cycle, s.
+    pub first_fallback_t: Option<f64>,
+    /// Controller events applied (`[[events]]` entries whose every change
+    /// the controller took).
     pub events_applied: usize,
+    /// Changes of `[[events]]` entries the controller refused at run time
+    /// (each is also checked when the scenario is set up, so this stays 0
+    /// for a scenario file); logged as `events_rejected[count]`.
+    pub events_rejected: usize,
+    /// What the controller said about each refused change.
+    pub event_errors: Vec<String>,
     /// Non-finite `τ_d` commands replaced by the previous one.
     pub nonfinite_commands: u64,
+    /// NaN or infinite values in the log or the statistics.
+    pub non_finite: NonFiniteReport,
     /// Injected faults and what they did.
     pub faults: Vec<FaultReport>,
     /// Joints whose `τ_m` saturated.
@@ -356,34 +546,93 @@ pub struct Run<const N: usize, C: Controller<N>> {
     pub controller: C,
     /// What the controller wrote at its last cycle.
     pub output: Output<N>,
-    /// Commands of events the controller refused (e.g. a ξ out of range for
-    /// a design), in the order they were handled.
+    /// Changes of events the controller refused at run time, in the order
+    /// they came (`events[i] at t = … s: …`).
     pub event_errors: Vec<String>,
-    /// The log.
+    /// The log (in [`LogMode::Stream`] only the rows not yet written out).
     pub log: Log,
     /// Statistics so far.
     pub stats: RunStats,
     /// The scenario.
     pub scenario: Scenario,
-    /// Time, whether it is the first command of its `[[events]]` entry, and
-    /// the command.
-    events: Vec<(f64, bool, C::Command)>,
+    /// Time, `[[events]]` index, whether it is the first command of its
+    /// entry, and the command.
+    events: Vec<(f64, usize, bool, C::Command)>,
     next_event: usize,
     events_applied: usize,
+    events_rejected: usize,
+    /// Whether the changes of the current event entry were all taken.
+    entry_ok: bool,
+    fallback_cycles: u64,
+    first_fallback: Option<f64>,
+    non_finite: NonFiniteCount,
+    mode: LogMode,
     decimation: u64,
     dt_max: f64,
     omega_max: f64,
     controller_type: String,
 }
 
+/// The non-finite fields among the numbers of a summary, by name.
+fn non_finite_fields(stats: &RunStats, fin: &FinalState) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut check = |name: &str, v: &[f64]| {
+        for (i, x) in v.iter().enumerate() {
+            if !x.is_finite() {
+                out.push(if v.len() == 1 {
+                    name.to_string()
+                } else {
+                    format!("{name}[{i}]")
+                });
+            }
+        }
+    };
+    check("stats.max_pos_error_m", &[stats.max_pos_error_m]);
+    check("stats.max_rot_error_rad", &[stats.max_rot_error_rad]);
+    check("stats.final_pos_error_m", &[stats.final_pos_error_m]);
+    check("stats.final_rot_error_rad", &[stats.final_rot_error_rad]);
+    check("stats.max_force_n", &[stats.max_force_n]);
+    check("stats.max_velocity_ratio", &stats.max_velocity_ratio);
+    check("stats.max_torque_ratio", &stats.max_torque_ratio);
+    check("final_state.q", &fin.q);
+    check("final_state.qd", &fin.qd);
+    check("final_state.theta", &fin.theta);
+    check("final_state.theta_dot", &fin.theta_dot);
+    check("final_state.tau", &fin.tau);
+    check("final_state.x", &fin.x);
+    check("final_state.f_ext", &fin.f_ext);
+    out
+}
+
 impl<const N: usize, C: Controller<N>> Run<N, C> {
     /// Loads the robot, builds simulator and controller (through `F`),
-    /// parses the events and preallocates the log.
+    /// parses and checks the events and preallocates the log in memory
+    /// ([`LogMode::Memory`]).
     ///
     /// # Errors
-    /// Any input error, naming the file and the key.
+    /// Any input error, naming the file and the key;
+    /// [`SimError::LogTooLarge`] for a log above [`MAX_LOG_VALUES`].
     pub fn new<F: ControllerFactory<N, Controller = C>>(
         scenario: &Scenario,
+    ) -> Result<Self, SimError> {
+        Self::with_log::<F>(scenario, LogMode::Memory)
+    }
+
+    /// As [`Run::new`], with the log kept in memory or streamed
+    /// ([`LogMode`]).
+    ///
+    /// Every `[[events]]` entry is checked here: its changes are applied, in
+    /// the order of the run, to a second controller built from the same
+    /// table, and the first one refused is an error naming the entry
+    /// (`events[2]`) and the key (a stiffness that is not positive definite
+    /// or not finite, a ξ outside the design's range, `inertia_shaping`
+    /// without a desired inertia, an event of the other controller type).
+    ///
+    /// # Errors
+    /// As [`Run::new`]; a streaming log has no size limit.
+    pub fn with_log<F: ControllerFactory<N, Controller = C>>(
+        scenario: &Scenario,
+        mode: LogMode,
     ) -> Result<Self, SimError> {
         if !scenario.robot_file.is_file() {
             return Err(SimError::invalid(
@@ -396,20 +645,17 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         let mut sim = Simulator::new(scenario, robot)?;
         let file = scenario.file.display().to_string();
         let config = toml::Value::Table(scenario.spec.controller.clone());
-        let controller = F::build(
-            &BuildContext {
-                model: &sim.plant.model,
-                robot: &sim.plant.params,
-                torque_loop: sim.plant.mode != crate::plant::PlantMode::Rigid,
-                period: sim.controller_dt,
-            },
-            &config,
-        )
-        .map_err(|source| SimError::Controller {
-            file: file.clone(),
-            key: "controller".into(),
-            source,
-        })?;
+        let controller_error = |key: String| {
+            let file = file.clone();
+            move |source| SimError::Controller { file, key, source }
+        };
+        let ctx = BuildContext {
+            model: &sim.plant.model,
+            robot: &sim.plant.params,
+            torque_loop: sim.plant.mode != crate::plant::PlantMode::Rigid,
+            period: sim.controller_dt,
+        };
+        let controller = F::build(&ctx, &config).map_err(controller_error("controller".into()))?;
         let mut events = Vec::with_capacity(scenario.spec.events.len());
         for (i, e) in scenario.spec.events.iter().enumerate() {
             let mut table = e.clone();
@@ -417,30 +663,47 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
                 .remove("t")
                 .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|k| k as f64)))
                 .unwrap_or(0.0);
-            let commands = F::parse_event(&toml::Value::Table(table)).map_err(|source| {
-                SimError::Controller {
-                    file: file.clone(),
-                    key: format!("events[{i}]"),
-                    source,
-                }
-            })?;
+            let commands = F::parse_event(&toml::Value::Table(table))
+                .map_err(controller_error(format!("events[{i}]")))?;
             events.extend(
                 commands
                     .into_iter()
                     .enumerate()
-                    .map(|(k, c)| (t, k == 0, c)),
+                    .map(|(k, c)| (t, i, k == 0, c)),
             );
         }
+        // Stable: entries at the same time keep the order of the file.
         events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if !events.is_empty() {
+            let mut probe = F::build(&ctx, &config).map_err(controller_error("controller".into()))?;
+            for (_, i, _, command) in &events {
+                probe
+                    .apply(command)
+                    .map_err(controller_error(format!("events[{i}]")))?;
+            }
+        }
         let decimation = scenario.spec.log.decimation;
         let ticks = sim.total_steps / sim.schedule.controller + 1;
-        let capacity = (ticks / decimation + 2) as usize;
-        let log = Log::new(
-            &scenario.spec.log.channels,
-            N,
-            &controller.diagnostic_names(),
-            capacity,
-        );
+        let rows = ticks / decimation + 2;
+        let names = controller.diagnostic_names();
+        let mut log = Log::header(&scenario.spec.log.channels, N, &names);
+        let columns = log.columns.len();
+        let capacity = match mode {
+            LogMode::Stream => STREAM_ROWS.min(rows as usize),
+            LogMode::Memory => {
+                if rows.saturating_mul(columns as u64) > MAX_LOG_VALUES as u64 {
+                    return Err(SimError::LogTooLarge {
+                        file,
+                        rows,
+                        columns,
+                        limit: MAX_LOG_VALUES,
+                    });
+                }
+                rows as usize
+            }
+        };
+        log.capacity = capacity;
+        log.data = vec![0.0; columns * capacity];
         let integrator = sim.plant.integrator;
         let bound = step_bound(&mut sim.plant, integrator);
         let controller_type = scenario
@@ -450,11 +713,12 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             .and_then(|v| v.as_str())
             .unwrap_or("")
             .to_string();
+        let n_events = events.len();
         Ok(Self {
             sim,
             controller,
             output: Output::default(),
-            event_errors: Vec::new(),
+            event_errors: Vec::with_capacity(n_events),
             log,
             stats: RunStats {
                 max_velocity_ratio: vec![0.0; N],
@@ -465,6 +729,12 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             events,
             next_event: 0,
             events_applied: 0,
+            events_rejected: 0,
+            entry_ok: true,
+            fallback_cycles: 0,
+            first_fallback: None,
+            non_finite: NonFiniteCount::default(),
+            mode,
             decimation,
             dt_max: bound.dt_max,
             omega_max: bound.omega_max,
@@ -472,79 +742,123 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         })
     }
 
+    /// The events due at `t`, in order; a refused change is counted and
+    /// described in [`Run::event_errors`] (allocating only then).
+    fn apply_events(&mut self, t: f64) {
+        let half = 0.5 * self.sim.plant.dt;
+        while self.next_event < self.events.len() && self.events[self.next_event].0 <= t + half {
+            let (te, i, first, command) = &self.events[self.next_event];
+            if *first {
+                self.entry_ok = true;
+            }
+            if let Err(e) = self.controller.apply(command) {
+                self.entry_ok = false;
+                self.events_rejected += 1;
+                self.event_errors.push(format!("events[{i}] at t = {te} s: {e}"));
+            }
+            self.next_event += 1;
+            let last_of_entry = self
+                .events
+                .get(self.next_event)
+                .is_none_or(|next| next.2);
+            if last_of_entry && self.entry_ok {
+                self.events_applied += 1;
+            }
+        }
+    }
+
+    /// Error and extreme statistics at a controller tick, counting the
+    /// non-finite ones; then the log row if due.
+    fn record(&mut self, t: f64) {
+        let sim = &mut self.sim;
+        let e = pose_error(&sim.truth().x, &sim.setpoint().pose);
+        let st = &mut self.stats;
+        let ep = e.fixed_rows::<3>(0).norm();
+        let er = e.fixed_rows::<3>(3).norm();
+        let force = sim.truth().f_ext.fixed_rows::<3>(0).norm();
+        st.max_pos_error_m = st.max_pos_error_m.max(ep);
+        st.max_rot_error_rad = st.max_rot_error_rad.max(er);
+        st.final_pos_error_m = ep;
+        st.final_rot_error_rad = er;
+        st.max_force_n = st.max_force_n.max(force);
+        let p = &sim.robot.params;
+        let tau: SVector<f64, N> = if sim.plant.mode == crate::plant::PlantMode::Flexible {
+            sim.plant.spring_torque()
+        } else {
+            sim.reading().tau
+        };
+        let mut bad = [!ep.is_finite(), !er.is_finite(), !force.is_finite(), false, false];
+        for i in 0..N {
+            let v = sim.plant.state.qd[i].abs() / p.qd_max[i];
+            bad[3] |= !v.is_finite();
+            if v > st.max_velocity_ratio[i] {
+                st.max_velocity_ratio[i] = v;
+            }
+            let r = tau[i].abs() / p.tau_max[i];
+            bad[4] |= !r.is_finite();
+            if r > st.max_torque_ratio[i] {
+                st.max_torque_ratio[i] = r;
+            }
+        }
+        let nf = &mut self.non_finite;
+        if let Some(k) = bad.iter().position(|b| *b) {
+            nf.stats_ticks += 1;
+            nf.first.get_or_insert((t, usize::MAX - k));
+        }
+        let tick = sim.plant.step / sim.schedule.controller;
+        if tick.is_multiple_of(self.decimation) {
+            let (values, column) = self.log.push(sim, &self.controller, &e, self.events_rejected);
+            if values > 0 {
+                nf.values += values;
+                nf.rows += 1;
+                nf.first.get_or_insert((t, column));
+            }
+        }
+    }
+
     /// One plant step: events, controller, torque loop, statistics, log
-    /// row, integration. Does not allocate.
+    /// row, integration. Does not allocate (but to describe an event the
+    /// controller refuses).
     ///
     /// # Errors
     /// As [`Simulator::integrate`].
     pub fn step(&mut self) -> Result<(), SimError> {
-        let sim = &mut self.sim;
-        let mut tau_d = *sim.tau_d();
-        let due = sim.prepare();
-        let t = sim.time();
+        let mut tau_d = *self.sim.tau_d();
+        let due = self.sim.prepare();
+        let t = self.sim.time();
         if due {
-            while self.next_event < self.events.len()
-                && self.events[self.next_event].0 <= t + 0.5 * sim.plant.dt
-            {
-                let (_, first, command) = &self.events[self.next_event];
-                if let Err(e) = self.controller.apply(command) {
-                    self.event_errors.push(e.to_string());
-                }
-                self.events_applied += usize::from(*first);
-                self.next_event += 1;
-            }
-            self.controller.update(sim.input(), &mut self.output);
+            self.apply_events(t);
+            self.controller.update(self.sim.input(), &mut self.output);
             tau_d = self.output.tau_d;
-        }
-        sim.command(&tau_d);
-        if sim.is_controller_tick() {
-            let e = pose_error(&sim.truth().x, &sim.setpoint().pose);
-            let st = &mut self.stats;
-            let ep = e.fixed_rows::<3>(0).norm();
-            let er = e.fixed_rows::<3>(3).norm();
-            st.max_pos_error_m = st.max_pos_error_m.max(ep);
-            st.max_rot_error_rad = st.max_rot_error_rad.max(er);
-            st.final_pos_error_m = ep;
-            st.final_rot_error_rad = er;
-            st.max_force_n = st
-                .max_force_n
-                .max(sim.truth().f_ext.fixed_rows::<3>(0).norm());
-            let p = &sim.robot.params;
-            let tau: SVector<f64, N> = if sim.plant.mode == crate::plant::PlantMode::Flexible {
-                sim.plant.spring_torque()
-            } else {
-                sim.reading().tau
-            };
-            for i in 0..N {
-                let v = sim.plant.state.qd[i].abs() / p.qd_max[i];
-                if v > st.max_velocity_ratio[i] {
-                    st.max_velocity_ratio[i] = v;
-                }
-                let r = tau[i].abs() / p.tau_max[i];
-                if r > st.max_torque_ratio[i] {
-                    st.max_torque_ratio[i] = r;
-                }
-            }
-            let tick = sim.plant.step / sim.schedule.controller;
-            if tick.is_multiple_of(self.decimation) {
-                self.log.push(sim, &self.controller, &e);
+            if self.output.diagnostics.fallback {
+                self.fallback_cycles += 1;
+                self.first_fallback.get_or_insert(t);
             }
         }
-        sim.integrate()
+        self.sim.command(&tau_d);
+        if self.sim.is_controller_tick() {
+            self.record(t);
+        }
+        self.sim.integrate()
     }
 
-    /// Runs to the end of the scenario, reporting progress about a hundred
-    /// times. Returns the wall-clock time of the loop, s.
-    ///
-    /// # Errors
-    /// As [`Run::step`]; the run stops at the first error.
-    pub fn run(&mut self, progress: &mut dyn FnMut(Progress)) -> Result<f64, SimError> {
+    /// Runs to the end, handing the log to `sink` whenever a streaming log
+    /// is full (then clearing it); reports progress about a hundred times.
+    fn run_with(
+        &mut self,
+        progress: &mut dyn FnMut(Progress),
+        sink: &mut dyn FnMut(&Log) -> Result<(), SimError>,
+    ) -> Result<f64, SimError> {
         let start = Instant::now();
         let total = self.sim.total_steps;
         let every = (total / 100).max(1);
         let duration = self.scenario.spec.duration;
         while !self.sim.done() {
             self.step()?;
+            if self.mode == LogMode::Stream && self.log.is_full() {
+                sink(&self.log)?;
+                self.log.clear();
+            }
             if self.sim.plant.step.is_multiple_of(every) {
                 progress(Progress {
                     t: self.sim.time(),
@@ -553,6 +867,44 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             }
         }
         Ok(start.elapsed().as_secs_f64())
+    }
+
+    /// Runs to the end of the scenario, reporting progress about a hundred
+    /// times. Returns the wall-clock time of the loop, s. A streaming log
+    /// ([`LogMode::Stream`]) drops its rows as it fills: use
+    /// [`Run::run_to_dir`] to keep them.
+    ///
+    /// # Errors
+    /// As [`Run::step`]; the run stops at the first error.
+    pub fn run(&mut self, progress: &mut dyn FnMut(Progress)) -> Result<f64, SimError> {
+        self.run_with(progress, &mut |_| Ok(()))
+    }
+
+    /// Controller cycles whose output was the controller's fallback.
+    pub fn fallback_cycles(&self) -> u64 {
+        self.fallback_cycles
+    }
+
+    /// The first non-finite logged value as an error
+    /// ([`SimError::NonFiniteLog`]), if there was one.
+    pub fn non_finite_log(&self) -> Option<SimError> {
+        let nf = &self.non_finite;
+        if nf.values == 0 && nf.stats_ticks == 0 {
+            return None;
+        }
+        let (t, at) = nf.first.unwrap_or((0.0, 0));
+        Some(SimError::NonFiniteLog {
+            t,
+            column: self.where_first(at),
+            values: nf.values + nf.stats_ticks,
+        })
+    }
+
+    fn where_first(&self, at: usize) -> String {
+        match usize::MAX - at {
+            k if k < STAT_NAMES.len() => STAT_NAMES[k].to_string(),
+            _ => self.log.columns.get(at).cloned().unwrap_or_default(),
+        }
     }
 
     /// The summary of the run so far.
@@ -567,13 +919,33 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         } else {
             sim.reading().tau
         };
+        let final_state = FinalState {
+            t: simulated,
+            q: st.q.iter().copied().collect(),
+            qd: st.qd.iter().copied().collect(),
+            theta: st.theta.iter().copied().collect(),
+            theta_dot: st.theta_dot.iter().copied().collect(),
+            tau: tau.iter().copied().collect(),
+            x: [x.trans.x, x.trans.y, x.trans.z],
+            f_ext: [f[0], f[1], f[2], f[3], f[4], f[5]],
+        };
+        let nf = self.non_finite;
+        let non_finite = NonFiniteReport {
+            values: nf.values,
+            rows: nf.rows,
+            stats_ticks: nf.stats_ticks,
+            first_t: nf.first.map(|f| f.0),
+            first: nf.first.map(|f| self.where_first(f.1)),
+            summary_fields: non_finite_fields(&self.stats, &final_state),
+        };
+        let sim = &mut self.sim;
+        let status = match (error, non_finite.any()) {
+            (Some(_), _) => "failed",
+            (None, true) => "non_finite",
+            (None, false) => "completed",
+        };
         Summary {
-            status: if error.is_some() {
-                "failed"
-            } else {
-                "completed"
-            }
-            .into(),
+            status: status.into(),
             error: error.map(|e| e.to_string()),
             scenario: self.scenario.name.clone(),
             scenario_file: self.scenario.file.display().to_string(),
@@ -584,6 +956,11 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             plant_mode: sim.plant.mode.name().into(),
             integrator: sim.plant.integrator.name().into(),
             dt: sim.plant.dt,
+            step_from: match self.scenario.given_step() {
+                Some(_) => self.scenario.dt_key(),
+                None => "stability bound",
+            }
+            .into(),
             dt_max: self.dt_max,
             highest_mode_hz: self.omega_max / (2.0 * std::f64::consts::PI),
             rates: RatesSummary {
@@ -598,12 +975,17 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             wall_time_s: wall,
             realtime_factor: if wall > 0.0 { simulated / wall } else { 0.0 },
             csv: csv.into(),
-            rows: self.log.rows(),
+            rows: self.log.total_rows() as usize,
             columns: self.log.columns.len(),
             controller_cycles: sim.cycles(),
             lost_cycles: sim.lost_cycles(),
+            fallback_cycles: self.fallback_cycles,
+            first_fallback_t: self.first_fallback,
             events_applied: self.events_applied,
+            events_rejected: self.events_rejected,
+            event_errors: self.event_errors.clone(),
             nonfinite_commands: sim.nonfinite_commands(),
+            non_finite,
             faults: sim.faults().iter().map(|f| f.report(N)).collect(),
             saturation: sim
                 .saturation()
@@ -612,85 +994,106 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
                 .cloned()
                 .collect(),
             stats: self.stats.clone(),
-            final_state: FinalState {
-                t: simulated,
-                q: st.q.iter().copied().collect(),
-                qd: st.qd.iter().copied().collect(),
-                theta: st.theta.iter().copied().collect(),
-                theta_dot: st.theta_dot.iter().copied().collect(),
-                tau: tau.iter().copied().collect(),
-                x: [x.trans.x, x.trans.y, x.trans.z],
-                f_ext: [f[0], f[1], f[2], f[3], f[4], f[5]],
-            },
+            final_state,
         }
     }
 }
 
+/// Writes `path` through a temporary `<path>.partial` renamed into place;
+/// on any failure the temporary file is removed (no empty or cut-off file
+/// is left behind, e.g. on a full disk) and the error names the file.
+fn write_atomically(
+    path: &Path,
+    tmp: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<(), SimError> {
+    let result = std::fs::File::create(tmp)
+        .and_then(|mut f| write(&mut f).and_then(|()| f.sync_all()))
+        .map_err(|e| SimError::output(tmp, &e))
+        .and_then(|()| std::fs::rename(tmp, path).map_err(|e| SimError::output(path, &e)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(tmp);
+    }
+    result
+}
+
 fn write_json(path: &Path, summary: &Summary) -> Result<(), SimError> {
-    let text = serde_json::to_string_pretty(summary).map_err(|e| SimError::Io {
+    let text = serde_json::to_string_pretty(summary).map_err(|e| SimError::Output {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
     let tmp = path.with_extension("json.partial");
-    std::fs::write(&tmp, text + "\n").map_err(|e| SimError::io(&tmp, &e))?;
-    std::fs::rename(&tmp, path).map_err(|e| SimError::io(path, &e))
+    write_atomically(path, &tmp, |f| f.write_all((text + "\n").as_bytes()))
 }
 
 /// Runs `scenario` with the controller of factory `F` and writes
 /// `out_dir/<name>.csv` and `out_dir/summary.json`.
 ///
-/// The log lives in memory during the run; the CSV is written to a
-/// temporary name and renamed at the end. A failed run (e.g. a non-finite
-/// state) leaves no `<name>.csv` (a stale one from an earlier run is
-/// removed) and a `summary.json` with `"status": "failed"` and the error.
+/// The log is streamed ([`LogMode::Stream`]): memory stays bounded for any
+/// duration. The CSV is written to a temporary name and renamed at the
+/// end. A failed run (e.g. a non-finite state) leaves no `<name>.csv` (a
+/// stale one from an earlier run is removed) and a `summary.json` with
+/// `"status": "failed"` and the error.
 ///
 /// # Errors
-/// Input errors (before anything is written), run-time errors, I/O errors.
+/// Input errors (before anything is written), run-time errors, errors
+/// writing the outputs ([`SimError::Output`]).
 pub fn run_scenario<const N: usize, F: ControllerFactory<N>>(
     scenario: &Scenario,
     out_dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Summary, SimError> {
-    Run::<N, F::Controller>::new::<F>(scenario)?.run_to_dir(out_dir, progress)
+    Run::<N, F::Controller>::with_log::<F>(scenario, LogMode::Stream)?.run_to_dir(out_dir, progress)
 }
 
 impl<const N: usize, C: Controller<N>> Run<N, C> {
     /// Runs to the end and writes `out_dir/<name>.csv` and
-    /// `out_dir/summary.json`, as [`run_scenario`] describes.
+    /// `out_dir/summary.json`, as [`run_scenario`] describes. A streaming
+    /// log is appended to the CSV as it fills; an in-memory one is written
+    /// at the end and kept.
     ///
     /// # Errors
-    /// Run-time errors and I/O errors.
+    /// Run-time errors and errors writing the outputs.
     pub fn run_to_dir(
         &mut self,
         out_dir: &Path,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<Summary, SimError> {
-        std::fs::create_dir_all(out_dir).map_err(|e| SimError::io(out_dir, &e))?;
+        std::fs::create_dir_all(out_dir).map_err(|e| SimError::output(out_dir, &e))?;
         let name = self.scenario.name.clone();
         let csv = out_dir.join(format!("{name}.csv"));
+        let tmp = out_dir.join(format!(".{name}.csv.partial"));
         let summary_path = out_dir.join("summary.json");
-        match self.run(progress) {
+        let write_error = |e: std::io::Error| SimError::output(&tmp, &e);
+        let opened = std::fs::File::create(&tmp).map_err(write_error);
+        let result = opened.and_then(|f| {
+            let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+            self.log.write_csv_header(&mut w).map_err(write_error)?;
+            let wall = self.run_with(progress, &mut |log| {
+                log.write_csv_rows(&mut w, 0).map_err(write_error)
+            })?;
+            self.log.write_csv_rows(&mut w, 0).map_err(write_error)?;
+            let f = w.into_inner().map_err(|e| write_error(e.into_error()))?;
+            f.sync_all().map_err(write_error)?;
+            std::fs::rename(&tmp, &csv).map_err(|e| SimError::output(&csv, &e))?;
+            Ok(wall)
+        });
+        if self.mode == LogMode::Stream {
+            self.log.clear();
+        }
+        match result {
             Ok(wall) => {
-                let tmp = out_dir.join(format!(".{name}.csv.partial"));
-                let written = self
-                    .log
-                    .write_csv(&tmp)
-                    .and_then(|()| std::fs::rename(&tmp, &csv).map_err(|e| SimError::io(&csv, &e)));
-                if let Err(e) = written {
-                    let _ = std::fs::remove_file(&tmp);
-                    let _ = std::fs::remove_file(&csv);
-                    let summary = self.summary(wall, "", Some(&e));
-                    let _ = write_json(&summary_path, &summary);
-                    return Err(e);
-                }
                 let summary = self.summary(wall, &csv.display().to_string(), None);
                 write_json(&summary_path, &summary)?;
                 Ok(summary)
             }
             Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
                 let _ = std::fs::remove_file(&csv);
                 let summary = self.summary(0.0, "", Some(&e));
-                write_json(&summary_path, &summary)?;
+                // The run's error is the one to report, whether or not the
+                // summary can be written.
+                let _ = write_json(&summary_path, &summary);
                 Err(e)
             }
         }
@@ -746,13 +1149,13 @@ pub fn bench_sim<const N: usize, F: ControllerFactory<N>>(
     scenario: &Path,
 ) -> Result<BenchSim, SimError> {
     let sc = Scenario::load(scenario)?;
+    // Plant step alone, from the initial state under the initial torque.
+    let mut run = Run::<N, F::Controller>::new::<F>(&sc)?;
+    let rate = 1.0 / run.sim.plant.dt;
     let mut fine_spec = sc.spec.clone();
-    let rate = 1.0 / sc.dt();
     fine_spec.integrator.rate = Some(4.0 * rate);
     fine_spec.integrator.dt = None;
     let fine_sc = Scenario::from_spec(fine_spec, &sc.file)?;
-    // Plant step alone, from the initial state under the initial torque.
-    let mut run = Run::<N, F::Controller>::new::<F>(&sc)?;
     let ns_per_step = {
         let mut plant = run.sim.plant.clone();
         let tau_m = *run.sim.tau_m();
@@ -774,6 +1177,9 @@ pub fn bench_sim<const N: usize, F: ControllerFactory<N>>(
     let wall = run.run(&mut |_| {})?;
     let mut fine = Run::<N, F::Controller>::new::<F>(&fine_sc)?;
     fine.run(&mut |_| {})?;
+    if let Some(e) = run.non_finite_log().or_else(|| fine.non_finite_log()) {
+        return Err(e);
+    }
     let (a, b) = (&run.log, &fine.log);
     let cols: Vec<usize> = (1..=N)
         .filter_map(|i| a.column(&format!("q{i}[rad]")))

@@ -25,7 +25,7 @@
 //!
 //! [integrator]                 # optional
 //! method = "rk4"                # or "semi_implicit"
-//! rate = 9000                   # Hz (or dt = ... in s); default 9000
+//! rate = 9000                   # Hz (or dt = ... in s); default: from the stability bound
 //!
 //! [rates]                       # optional; each a multiple of the plant step
 //! torque = 3000                 # Hz, joint torque loop and joint sensors
@@ -87,6 +87,17 @@
 //!
 //! Unknown keys are errors; every error names the file and the key (list
 //! entries are counted from 0: `faults[0].start`).
+//!
+//! `name` becomes a file name (`<name>.csv`): it must be 1 to
+//! [`MAX_NAME_LEN`] bytes without `/`, `\`, control characters or a leading
+//! `.`.
+//!
+//! The default plant step (no `rate` and no `dt` in `[integrator]`) comes
+//! from the robot: the step bound of [`crate::stability`] at the initial
+//! state gives the lowest stable rate, and the plant runs at the lowest
+//! multiple of the torque-loop rate at or above it whose step also divides
+//! the F/T period (for the LWR-like arm with RK4: bound 8.6 kHz, so 9 kHz;
+//! see [`crate::sim::Simulator::new`]).
 
 use std::path::{Path, PathBuf};
 
@@ -202,11 +213,18 @@ impl Default for PlantSpec {
     }
 }
 
-/// Default plant rate, Hz: 3 plant steps per 3 kHz torque-loop tick; see
-/// [`crate::stability`] for the bound and the crate docs for the accuracy.
+/// The plant rate of the LWR-like arm by default, Hz (RK4; 3 plant steps
+/// per 3 kHz torque-loop tick): what the stability bound gives for it. A
+/// scenario without a step gets the rate of its own robot's bound; this is
+/// the provisional step [`Scenario::dt`] reports until set-up resolves it.
 pub const DEFAULT_RATE: f64 = 9000.0;
 
-/// `[integrator]` (optional: RK4 at [`DEFAULT_RATE`]).
+/// Longest scenario `name`, bytes (it names `<name>.csv` and
+/// `.<name>.csv.partial`, within the 255 bytes of a file name).
+pub const MAX_NAME_LEN: usize = 200;
+
+/// `[integrator]` (optional: RK4 at the rate the stability bound gives for
+/// the robot, see the module documentation).
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct IntegratorSpec {
@@ -525,28 +543,38 @@ impl Scenario {
         }
     }
 
-    /// The plant step, s.
-    pub fn dt(&self) -> f64 {
+    /// The plant step the file sets (`integrator.rate` or `integrator.dt`),
+    /// s; `None` where the file sets none and set-up takes it from the
+    /// robot's stability bound.
+    pub fn given_step(&self) -> Option<f64> {
         match (self.spec.integrator.rate, self.spec.integrator.dt) {
-            (Some(r), _) => 1.0 / r,
-            (None, Some(dt)) => dt,
-            _ => 1.0 / DEFAULT_RATE,
+            (Some(r), _) => Some(1.0 / r),
+            (None, Some(dt)) => Some(dt),
+            _ => None,
         }
     }
 
-    /// The key that sets the plant step (`integrator.rate` or `integrator.dt`).
+    /// The plant step the file sets, s, or where it sets none the
+    /// provisional `1 /` [`DEFAULT_RATE`]; the step of a run is
+    /// `Simulator::plant.dt`, which set-up takes from the robot's stability
+    /// bound when the file sets none ([`Scenario::given_step`]).
+    pub fn dt(&self) -> f64 {
+        self.given_step().unwrap_or(1.0 / DEFAULT_RATE)
+    }
+
+    /// The key that sets the plant step (`integrator.rate` or
+    /// `integrator.dt`; `integrator` where the file sets none).
     pub fn dt_key(&self) -> &'static str {
-        if self.spec.integrator.dt.is_some() {
-            "integrator.dt"
-        } else {
-            "integrator.rate"
+        match (self.spec.integrator.rate, self.spec.integrator.dt) {
+            (None, Some(_)) => "integrator.dt",
+            (Some(_), _) => "integrator.rate",
+            (None, None) => "integrator",
         }
     }
 
-    /// Number of plant steps per period `period` (s), if it is an integer
-    /// multiple of the plant step.
-    pub(crate) fn steps_per(&self, key: &str, period: f64) -> Result<u64, SimError> {
-        let dt = self.dt();
+    /// Number of plant steps of `dt` (s) per period `period` (s), if it is
+    /// an integer multiple of the plant step.
+    pub(crate) fn steps_per(&self, key: &str, period: f64, dt: f64) -> Result<u64, SimError> {
         let r = period / dt;
         let n = r.round();
         if n < 1.0 || (r - n).abs() > 1e-6 * r.max(1.0) {
@@ -563,6 +591,7 @@ impl Scenario {
     /// Checks what can be checked without the robot, section by section;
     /// the first problem found, naming its key.
     fn check(&self) -> Result<(), SimError> {
+        self.check_name()?;
         self.positive("duration", self.spec.duration)?;
         self.check_integrator()?;
         self.check_plant()?;
@@ -585,8 +614,29 @@ impl Scenario {
         self.check_log()
     }
 
+    /// `name`: usable as a file name in the output folder (see the module
+    /// documentation); checked here so that a bad one fails before the run.
+    fn check_name(&self) -> Result<(), SimError> {
+        let n = &self.name;
+        let why = if n.is_empty() {
+            Some("is empty".to_string())
+        } else if n.len() > MAX_NAME_LEN {
+            Some(format!("is {} bytes long; at most {MAX_NAME_LEN}", n.len()))
+        } else if let Some(c) = n.chars().find(|c| matches!(c, '/' | '\\') || c.is_control()) {
+            Some(format!("contains {c:?}; it names the CSV file"))
+        } else if n.starts_with('.') {
+            Some("starts with `.`; it names the CSV file".to_string())
+        } else {
+            None
+        };
+        match why {
+            Some(w) => Err(self.err("name", format!("{n:?} {w}"))),
+            None => Ok(()),
+        }
+    }
+
     /// `[integrator]`: at most one of `rate` (Hz) and `dt` (s), positive
-    /// (neither: [`DEFAULT_RATE`]).
+    /// (neither: from the robot's stability bound at set-up).
     fn check_integrator(&self) -> Result<(), SimError> {
         match (self.spec.integrator.rate, self.spec.integrator.dt) {
             (Some(r), None) => self.positive("integrator.rate", r),
@@ -615,10 +665,15 @@ impl Scenario {
         self.positive("rates.torque", r.torque)?;
         self.positive("rates.controller", r.controller)?;
         self.positive("rates.ft_period", r.ft_period)?;
-        let torque = self.steps_per("rates.torque", 1.0 / r.torque)?;
-        let ctrl = self.steps_per("rates.controller", 1.0 / r.controller)?;
-        self.steps_per("rates.ft_period", r.ft_period)?;
-        if ctrl % torque != 0 {
+        let ratio = r.torque / r.controller;
+        let whole = ratio.round();
+        let divides = whole >= 1.0 && (ratio - whole).abs() <= 1e-6 * ratio.max(1.0);
+        if let Some(dt) = self.given_step() {
+            self.steps_per("rates.torque", 1.0 / r.torque, dt)?;
+            self.steps_per("rates.controller", 1.0 / r.controller, dt)?;
+            self.steps_per("rates.ft_period", r.ft_period, dt)?;
+        }
+        if !divides {
             return Err(self.err(
                 "rates.controller",
                 format!(

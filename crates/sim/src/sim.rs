@@ -337,49 +337,142 @@ fn initial_plant<const N: usize>(
     Ok(plant)
 }
 
-/// Refuses a plant step beyond the integrator's stability bound at the
-/// initial state ([`crate::stability`]).
-fn check_step_bound<const N: usize>(
+/// Most plant steps a run may take: `2⁵³`, beyond which the step counter
+/// and the time `k·dt` are no longer exact in `f64` (at 9 kHz about 3·10⁴
+/// years of simulated time).
+pub const MAX_STEPS: u64 = 1 << 53;
+
+/// Highest plant rate the default step may take, Hz: a robot whose
+/// stability bound needs more is refused with a message asking for an
+/// explicit `[integrator]` step.
+pub const MAX_DEFAULT_RATE: f64 = 1e7;
+
+/// Refuses a robot whose inertia at the initial configuration is not
+/// positive definite (the links' `M(q)` in flexible mode, `M(q) + B` in the
+/// rigid and reduced modes): the plant could not be integrated a single
+/// step (a chain without `<inertial>` elements, say).
+fn check_inertia<const N: usize>(
     scenario: &Scenario,
+    robot: &Robot<N>,
     plant: &mut Plant<N>,
 ) -> Result<(), SimError> {
+    let mut m = plant.mass_matrix();
+    if plant.mode != PlantMode::Flexible {
+        impedance_control::reduced_inertia(&mut m, plant.added_inertia());
+    }
+    if m.iter().all(|x| x.is_finite()) && m.cholesky().is_some() {
+        return Ok(());
+    }
+    let which = if plant.mode == PlantMode::Flexible {
+        "the link inertia M(q)"
+    } else {
+        "the inertia M(q) + B"
+    };
+    Err(SimError::invalid(
+        &scenario.file.display().to_string(),
+        "robot",
+        format!(
+            "{}: {which} at the initial configuration is not positive definite: every moving link needs mass and inertia (`<inertial>` in {})",
+            robot.file.display(),
+            robot.urdf.display()
+        ),
+    ))
+}
+
+/// The plant step of the scenario: the one its file sets, refused beyond
+/// the integrator's stability bound at the initial state
+/// ([`crate::stability`]); where the file sets none, the lowest multiple of
+/// the torque-loop rate within the bound whose step divides the F/T period
+/// (up to [`MAX_DEFAULT_RATE`]).
+fn plant_step<const N: usize>(scenario: &Scenario, plant: &mut Plant<N>) -> Result<f64, SimError> {
     let integrator = plant.integrator;
     let bound = step_bound(plant, integrator);
-    let dt = plant.dt;
-    if dt > bound.dt_max {
-        return Err(SimError::Unstable {
-            file: scenario.file.display().to_string(),
-            key: scenario.dt_key().into(),
-            integrator: integrator.name(),
-            dt,
-            dt_max: bound.dt_max,
-            rate_min: 1.0 / bound.dt_max,
-            detail: bound.detail,
-        });
+    let file = scenario.file.display().to_string();
+    if let Some(dt) = scenario.given_step() {
+        // A bound that could not be computed (NaN: the linearisation
+        // overflowed) admits no step.
+        if bound.dt_max.is_nan() || dt > bound.dt_max {
+            return Err(SimError::Unstable {
+                file,
+                key: scenario.dt_key().into(),
+                integrator: integrator.name(),
+                dt,
+                dt_max: bound.dt_max,
+                rate_min: 1.0 / bound.dt_max,
+                detail: bound.detail,
+            });
+        }
+        return Ok(dt);
     }
-    Ok(())
+    let r = &scenario.spec.rates;
+    let rate_min = 1.0 / bound.dt_max;
+    let first = (rate_min / r.torque).ceil().max(1.0);
+    let last = (MAX_DEFAULT_RATE / r.torque).floor();
+    let mut m = first;
+    while m <= last {
+        let rate = m * r.torque;
+        let ft = r.ft_period * rate;
+        let whole = ft.round();
+        if 1.0 / rate <= bound.dt_max && whole >= 1.0 && (ft - whole).abs() <= 1e-6 * ft {
+            return Ok(1.0 / rate);
+        }
+        m += 1.0;
+    }
+    Err(SimError::invalid(
+        &file,
+        "integrator",
+        format!(
+            "no default plant rate up to {MAX_DEFAULT_RATE:e} Hz (a multiple of the {} Hz torque loop whose step divides the F/T period of {} s) satisfies the {} stability bound, which needs {} Hz or faster ({}); set `rate` or `dt`",
+            r.torque,
+            r.ft_period,
+            integrator.name(),
+            crate::stability::fmt_number(rate_min, 0),
+            bound.detail
+        ),
+    ))
+}
+
+/// Refuses a run of more than [`MAX_STEPS`] plant steps.
+fn total_steps(scenario: &Scenario, dt: f64) -> Result<u64, SimError> {
+    let steps = (scenario.spec.duration / dt).round();
+    if steps > MAX_STEPS as f64 {
+        return Err(SimError::invalid(
+            &scenario.file.display().to_string(),
+            "duration",
+            format!(
+                "{} s is {steps:e} plant steps of {dt:e} s, more than the 2^53 a run may take (time stamps would lose their precision)",
+                scenario.spec.duration
+            ),
+        ));
+    }
+    Ok(steps as u64)
 }
 
 impl<const N: usize> Simulator<N> {
     /// Builds the simulator of `scenario` for `robot`: initial state,
-    /// scaled parameters, environment, the step check, schedule, setpoint
+    /// scaled parameters, environment, the inertia check, the plant step
+    /// (given and checked, or from the stability bound), schedule, setpoint
     /// and sensors.
     ///
     /// # Errors
-    /// Lists of the wrong length, joint indices out of range, and
+    /// Lists of the wrong length, joint indices out of range, an inertia
+    /// that is not positive definite, more than [`MAX_STEPS`] steps, and
     /// [`SimError::Unstable`] if the step violates the integrator's
     /// stability bound ([`crate::stability`]).
     pub fn new(scenario: &Scenario, robot: Robot<N>) -> Result<Self, SimError> {
         let s = &scenario.spec;
         let mut plant = initial_plant(scenario, &robot)?;
         check_fault_joints(scenario, N)?;
+        check_inertia(scenario, &robot, &mut plant)?;
         let (x0, _, _) = plant.ee_state();
         plant.env = environment(&s.environment, &x0);
-        check_step_bound(scenario, &mut plant)?;
+        let dt = plant_step(scenario, &mut plant)?;
+        plant.dt = dt;
+        let total_steps = total_steps(scenario, dt)?;
         let schedule = Schedule {
-            torque: scenario.steps_per("rates.torque", 1.0 / s.rates.torque)?,
-            controller: scenario.steps_per("rates.controller", 1.0 / s.rates.controller)?,
-            ft: scenario.steps_per("rates.ft_period", s.rates.ft_period)?,
+            torque: scenario.steps_per("rates.torque", 1.0 / s.rates.torque, dt)?,
+            controller: scenario.steps_per("rates.controller", 1.0 / s.rates.controller, dt)?,
+            ft: scenario.steps_per("rates.ft_period", s.rates.ft_period, dt)?,
         };
         let torque_loop = (plant.mode == PlantMode::Flexible && s.plant.torque_loop)
             .then(|| plant.params.torque_loop());
@@ -399,7 +492,7 @@ impl<const N: usize> Simulator<N> {
             tau_dot: SVector::zeros(),
         };
         let mut sim = Self {
-            total_steps: (s.duration / plant.dt).round() as u64,
+            total_steps,
             plant,
             robot,
             initial,

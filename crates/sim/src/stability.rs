@@ -48,6 +48,17 @@ pub struct StepBound {
     pub detail: String,
 }
 
+/// A number for a message: `decimals` decimals where that is short, else
+/// five significant digits in exponent form (a bound of `1e300` would print
+/// 300 digits with `{:.1}`).
+pub fn fmt_number(x: f64, decimals: usize) -> String {
+    if x.is_finite() && (x == 0.0 || (1e-3..1e6).contains(&x.abs())) {
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
 /// RK4 stability function `|R(z)|`.
 fn rk4_gain(re: f64, im: f64) -> f64 {
     // R(z) = 1 + z + z²/2 + z³/6 + z⁴/24, evaluated by Horner in complex arithmetic.
@@ -168,20 +179,19 @@ pub fn step_bound<const N: usize>(plant: &mut Plant<N>, integrator: Integrator) 
     match integrator {
         Integrator::SemiImplicit => {
             let (w, c) = (SAFETY * omega_max, SAFETY * c_max);
-            // (w h)² + 2 c h < 4.
-            let dt_max = if w > 0.0 {
-                (-c + (c * c + 4.0 * w * w).sqrt()) / (w * w)
-            } else if c > 0.0 {
-                2.0 / c
-            } else {
-                f64::INFINITY
-            };
+            // (w h)² + 2 c h < 4: the positive root h = (−c + √(c² + 4w²)) / w²,
+            // written as 4 / (c + √(c² + (2w)²)) (no cancellation, no
+            // overflow of w² for huge modes; 2 / c without a mode, ∞ for
+            // neither).
+            let dt_max = 4.0 / (c + c.hypot(2.0 * w));
             StepBound {
                 dt_max,
                 omega_max,
                 detail: format!(
-                    "semi-implicit Euler needs ({SAFETY}·ω_max·dt)² + 2·{SAFETY}·c·dt < 4 with the highest undamped joint mode ω_max = {omega_max:.1} rad/s ({:.1} Hz) and explicit contact damping c = {c_max:.3} 1/s, at the initial state",
-                    omega_max / (2.0 * std::f64::consts::PI)
+                    "semi-implicit Euler needs ({SAFETY}·ω_max·dt)² + 2·{SAFETY}·c·dt < 4 with the highest undamped joint mode ω_max = {} rad/s ({} Hz) and explicit contact damping c = {} 1/s, at the initial state",
+                    fmt_number(omega_max, 1),
+                    fmt_number(omega_max / (2.0 * std::f64::consts::PI), 1),
+                    fmt_number(c_max, 3),
                 ),
             }
         }
@@ -252,10 +262,10 @@ pub fn step_bound<const N: usize>(plant: &mut Plant<N>, integrator: Integrator) 
                 dt_max,
                 omega_max,
                 detail: format!(
-                    "RK4 needs |R({SAFETY}·λ·dt)| <= 1 for every eigenvalue λ of the plant linearised at the initial state; the limiting one is λ = {:.1}{:+.1}i 1/s (highest undamped joint mode {:.1} Hz)",
-                    lim.re,
-                    lim.im.abs(),
-                    omega_max / (2.0 * std::f64::consts::PI)
+                    "RK4 needs |R({SAFETY}·λ·dt)| <= 1 for every eigenvalue λ of the plant linearised at the initial state; the limiting one is λ = {} + {}i 1/s (highest undamped joint mode {} Hz)",
+                    fmt_number(lim.re, 1),
+                    fmt_number(lim.im.abs(), 1),
+                    fmt_number(omega_max / (2.0 * std::f64::consts::PI), 1)
                 ),
             }
         }
@@ -264,7 +274,17 @@ pub fn step_bound<const N: usize>(plant: &mut Plant<N>, integrator: Integrator) 
 
 #[cfg(test)]
 mod tests {
-    use super::rk4_gain;
+    use super::{fmt_number, rk4_gain};
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(fmt_number(-20123.456, 1), "-20123.5");
+        assert_eq!(fmt_number(8600.0, 0), "8600");
+        assert_eq!(fmt_number(-1.234567e300, 1), "-1.2346e300");
+        assert_eq!(fmt_number(2.5e-7, 3), "2.5000e-7");
+        assert_eq!(fmt_number(0.0, 1), "0.0");
+        assert_eq!(fmt_number(f64::INFINITY, 1), "inf");
+    }
 
     #[test]
     fn rk4_region_edges() {
