@@ -347,6 +347,9 @@ pub const MAX_STEPS: u64 = 1 << 53;
 /// explicit `[integrator]` step.
 pub const MAX_DEFAULT_RATE: f64 = 1e7;
 
+/// Most multiples of the torque-loop rate tried for the default step.
+const MAX_DEFAULT_CANDIDATES: u32 = 1000;
+
 /// Refuses a robot whose inertia at the initial configuration is not
 /// positive definite (the links' `M(q)` in flexible mode, `M(q) + B` in the
 /// rigid and reduced modes): the plant could not be integrated a single
@@ -408,15 +411,20 @@ fn plant_step<const N: usize>(scenario: &Scenario, plant: &mut Plant<N>) -> Resu
     let rate_min = 1.0 / bound.dt_max;
     let first = (rate_min / r.torque).ceil().max(1.0);
     let last = (MAX_DEFAULT_RATE / r.torque).floor();
-    let mut m = first;
-    while m <= last {
+    // At most MAX_DEFAULT_CANDIDATES multiples are tried (a torque loop of
+    // a few Hz would otherwise offer millions below the limit); a NaN bound
+    // admits none.
+    for k in 0..MAX_DEFAULT_CANDIDATES {
+        let m = first + f64::from(k);
+        if m.is_nan() || last.is_nan() || m > last {
+            break;
+        }
         let rate = m * r.torque;
         let ft = r.ft_period * rate;
         let whole = ft.round();
         if 1.0 / rate <= bound.dt_max && whole >= 1.0 && (ft - whole).abs() <= 1e-6 * ft {
             return Ok(1.0 / rate);
         }
-        m += 1.0;
     }
     Err(SimError::invalid(
         &file,
