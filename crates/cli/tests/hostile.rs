@@ -89,6 +89,15 @@ fn generate(name: &str, dir: &Path) -> PathBuf {
 /// `J M⁻¹ Jᵀ`) and nowhere else.
 const MAY_BE_NULL: [&str; 4] = ["qdd_aba", "Lambda", "cond_Lambda", "N3"];
 
+/// `null` in the summary of a run that completed means "absent" in these
+/// fields (no error, no fallback cycle, nothing non-finite) and nowhere else.
+const SUMMARY_MAY_BE_NULL: [&str; 4] = [
+    ".error",
+    ".first_fallback_t",
+    ".non_finite.first_t",
+    ".non_finite.first",
+];
+
 /// Every `null` in `v`, as a path.
 fn nulls(v: &Value, path: &str, out: &mut Vec<String>) {
     match v {
@@ -106,6 +115,20 @@ fn nulls(v: &Value, path: &str, out: &mut Vec<String>) {
 
 /// What is wrong with the stdout of a successful run.
 fn check_stdout(args: &[String], stdout: &str) -> Result<(), String> {
+    if args.first().map(String::as_str) == Some("simulate") {
+        let v: Value =
+            serde_json::from_str(stdout).map_err(|e| format!("stdout is not JSON: {e}"))?;
+        let mut found = Vec::new();
+        nulls(&v, "", &mut found);
+        let unexpected: Vec<&String> = found
+            .iter()
+            .filter(|p| !SUMMARY_MAY_BE_NULL.contains(&p.as_str()))
+            .collect();
+        if unexpected.is_empty() {
+            return Ok(());
+        }
+        return Err(format!("summary: null at {unexpected:?}"));
+    }
     if args.first().map(String::as_str) != Some("inspect") {
         let bad = ["NaN", "inf", "null"];
         return match bad.iter().find(|b| stdout.contains(*b)) {
