@@ -1,5 +1,5 @@
-//! Property-based mutation tests of the two input parsers the command line
-//! reads besides scenarios: the URDF loader and the `inspect` cases file.
+//! Property-based mutation tests of the input parsers of the command line:
+//! the URDF loader, the `inspect` cases file and the scenario files.
 //!
 //! Each input is a well-formed file of the repository damaged by one to
 //! three random mutations: a truncation, a deleted range, a number replaced
@@ -11,7 +11,11 @@
 //!   accepts has finite numbers, unit axes, and builds a model;
 //! - through the binary (`inspect`), the exit code is 0 or 2, never a
 //!   panic; 2 comes with a message naming the file; 0 comes with JSON whose
-//!   only `null`s are the quantities the format defines as undefined.
+//!   only `null`s are the quantities the format defines as undefined;
+//! - a damaged scenario is refused at load or set-up with an error naming a
+//!   file, or its first steps run (an error then is a run-time error) and
+//!   its summary either says `completed` with every logged value and
+//!   summary number finite, or flags the non-finite ones (`non_finite`).
 //!
 //! The seeds are fixed so the suite is deterministic (set `PROPTEST_RNG_SEED`
 //! to explore others); the case counts keep the three properties at a few
@@ -22,6 +26,8 @@ use std::process::{Command, Stdio};
 
 use impedance_rbd::inspect::evaluate_case;
 use impedance_rbd::{ChainSpec, Model};
+use impedance_sim::dynamic::DynSimulator;
+use impedance_sim::{LogMode, Scenario};
 use impedance_urdf::{chain_from_str, LoadOptions, LoadedChain};
 use nalgebra::SVector;
 use proptest::prelude::*;
@@ -365,6 +371,114 @@ proptest! {
         let r = inspect(&urdf, &cases, &["arm.urdf", "arm.json"]);
         if let Err(why) = r {
             prop_assert!(false, "{why}");
+        }
+    }
+}
+
+/// Extreme and malformed values for a TOML number (most valid TOML).
+const TOML_NUMBERS: [&str; 14] = [
+    "nan", "inf", "-inf", "1e308", "-1e308", "1e400", "1e155", "5e-324", "-0", "0", "1e300",
+    "-1e300", "\"x\"", "[]",
+];
+
+/// The scenarios mutated in process: an impedance run, a gravity PD with
+/// an event and an environment, and the suite's short hold.
+const SCENARIOS: [&str; 3] = [
+    "scenarios/paper/damping-factorization-0.7.toml",
+    "scenarios/sim/wrench.toml",
+    "tests/hostile/scenarios/short_hold.toml",
+];
+
+/// Plant steps run of each damaged scenario that sets up.
+const STEPS: usize = 300;
+
+/// `null` in a summary means "absent" in these fields and nowhere else.
+const SUMMARY_MAY_BE_NULL: [&str; 4] = [
+    ".error",
+    ".first_fallback_t",
+    ".non_finite.first_t",
+    ".non_finite.first",
+];
+
+fn json_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
+    match v {
+        Value::Null => out.push(path.to_string()),
+        Value::Array(xs) => xs
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| json_nulls(x, &format!("{path}[{i}]"), out)),
+        Value::Object(m) => m
+            .iter()
+            .for_each(|(k, x)| json_nulls(x, &format!("{path}.{k}"), out)),
+        _ => {}
+    }
+}
+
+/// Loads, sets up and runs the first steps of a damaged scenario; what is
+/// wrong with the outcome.
+fn scenario_outcome(file: &Path, text: &str) -> Result<(), String> {
+    let name = file.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+    let named = |e: impedance_sim::SimError| {
+        let msg = e.to_string();
+        if [name, ".toml", ".urdf"].iter().any(|n| msg.contains(n)) {
+            Ok(())
+        } else {
+            Err(format!("an error naming no file: {msg}"))
+        }
+    };
+    let sc = match Scenario::parse(text, file) {
+        Ok(sc) => sc,
+        Err(e) => return named(e),
+    };
+    let mut sim = match DynSimulator::with_log(&sc, LogMode::Stream) {
+        Ok(sim) => sim,
+        Err(e) => return named(e),
+    };
+    for _ in 0..STEPS {
+        if sim.done() {
+            break;
+        }
+        if sim.step().is_err() {
+            // A run-time error (non-finite state): the run stops there.
+            return Ok(());
+        }
+    }
+    let summary = sim.summary(1.0);
+    match summary.status.as_str() {
+        "completed" => {
+            let log = sim.log();
+            for r in 0..log.rows() {
+                if let Some(c) = log.row(r).iter().position(|v| !v.is_finite()) {
+                    return Err(format!("completed, with {} in row {r}", log.columns[c]));
+                }
+            }
+            let v = serde_json::to_value(&summary).map_err(|e| e.to_string())?;
+            let mut found = Vec::new();
+            json_nulls(&v, "", &mut found);
+            found.retain(|p| !SUMMARY_MAY_BE_NULL.contains(&p.as_str()));
+            if found.is_empty() {
+                Ok(())
+            } else {
+                Err(format!("completed, with null at {found:?}"))
+            }
+        }
+        "non_finite" if summary.non_finite.any() => Ok(()),
+        s => Err(format!("status `{s}` with {:?}", summary.non_finite)),
+    }
+}
+
+proptest! {
+    #![proptest_config(config(300, 0x5eed_0003))]
+
+    #[test]
+    fn a_damaged_scenario_is_refused_or_runs_finite_or_flagged(
+        which in 0..SCENARIOS.len(),
+        ms in prop::collection::vec(mutation(&TOML_NUMBERS), 1..4),
+    ) {
+        let file = SCENARIOS[which];
+        let text = mutated(&read(file), &ms, false);
+        if let Err(why) = scenario_outcome(&root().join(file), &text) {
+            prop_assert!(false, "{file}: {why}");
         }
     }
 }
