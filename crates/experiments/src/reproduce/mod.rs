@@ -37,6 +37,16 @@ pub enum ReproduceError {
         /// What went wrong.
         message: String,
     },
+    /// The simulator refused a scenario or a run failed, with the
+    /// simulator's error (which says whether the input or the run is at
+    /// fault: [`impedance_sim::SimError::is_input`]).
+    #[error("{name}: {error}")]
+    Sim {
+        /// Run (or experiment) name.
+        name: String,
+        /// The simulator's error.
+        error: impedance_sim::SimError,
+    },
     /// An output could not be written.
     #[error("{path}: {message}")]
     Output {
@@ -55,6 +65,14 @@ fn run_error(name: &str, message: impl ToString) -> ReproduceError {
     ReproduceError::Run {
         name: name.to_string(),
         message: message.to_string(),
+    }
+}
+
+/// The simulator's error `error` for run (or experiment) `name`.
+fn sim_error(name: &str, error: impedance_sim::SimError) -> ReproduceError {
+    ReproduceError::Sim {
+        name: name.to_string(),
+        error,
     }
 }
 

@@ -7,7 +7,7 @@ use impedance_control::{ControllerConfig, Projection};
 use impedance_sim::{AnyController, AnyFactory, Log, Run, Scenario, ScenarioSpec};
 use rayon::prelude::*;
 
-use super::{run_error, Options, ReproduceError, EXPERIMENTS};
+use super::{sim_error, Options, ReproduceError, EXPERIMENTS};
 
 /// One simulation of the reproduction.
 #[derive(Clone, Debug)]
@@ -35,7 +35,7 @@ pub(super) struct RunResult {
 /// The scenario file `<stem>.toml` of the paper's experiments.
 pub(super) fn load(opts: &Options, stem: &str) -> Result<Scenario, ReproduceError> {
     let path = opts.scenarios.join(format!("{stem}.toml"));
-    Scenario::load(&path).map_err(|e| run_error(stem, e))
+    Scenario::load(&path).map_err(|e| sim_error(stem, e))
 }
 
 /// `base` renamed to `name`, without motor friction unless `friction`, and
@@ -52,7 +52,7 @@ pub(super) fn variant(
         spec.plant.friction_scale = 0.0;
     }
     edit(&mut spec);
-    Scenario::from_spec(spec, &base.file).map_err(|e| run_error(name, e))
+    Scenario::from_spec(spec, &base.file).map_err(|e| sim_error(name, e))
 }
 
 /// The controller configuration of a scenario's `[controller]` table.
@@ -145,12 +145,14 @@ pub(super) fn run_all(
     Ok((results, start.elapsed().as_secs_f64()))
 }
 
-/// Runs one simulation, reporting its progress in steps of 5 %.
+/// Runs one simulation, reporting its progress in steps of 5 %. A run
+/// whose log holds a non-finite value fails ([`impedance_sim::SimError::NonFiniteLog`]):
+/// its metrics would be meaningless.
 pub(super) fn execute(
     spec: RunSpec,
     progress: &(dyn Fn(&str, f64) + Sync),
 ) -> Result<RunResult, ReproduceError> {
-    let err = |m: String| run_error(&spec.name, m);
+    let err = |e| sim_error(&spec.name, e);
     let mut run = simulation(&spec.scenario).map_err(err)?;
     let mut last = 0.0;
     let wall = run
@@ -161,7 +163,10 @@ pub(super) fn execute(
                 progress(&spec.name, f);
             }
         })
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(err)?;
+    if let Some(e) = run.non_finite_log() {
+        return Err(err(e));
+    }
     Ok(RunResult {
         log: run.log.clone(),
         event_errors: run.event_errors.clone(),
@@ -172,6 +177,6 @@ pub(super) fn execute(
 
 /// The simulation of a scenario with the controller its `[controller]`
 /// table names.
-fn simulation(scenario: &Scenario) -> Result<Run<7, AnyController<7>>, String> {
-    Run::<7, AnyController<7>>::new::<AnyFactory>(scenario).map_err(|e| e.to_string())
+fn simulation(scenario: &Scenario) -> Result<Run<7, AnyController<7>>, impedance_sim::SimError> {
+    Run::<7, AnyController<7>>::new::<AnyFactory>(scenario)
 }
