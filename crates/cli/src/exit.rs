@@ -8,8 +8,8 @@
 //!
 //! An error carries its class in one of two ways: a [`Classified`] layer
 //! put on it where the class is known (writing stdout, a failed run), or
-//! the variant of a library error that says it ([`SimError`]'s I/O and
-//! run-time variants, [`ReproduceError::Output`]). Everything else is bad
+//! the variant of a library error that says it ([`SimError::is_input`],
+//! also inside [`ReproduceError::Sim`]; [`ReproduceError::Output`]). Everything else is bad
 //! input: loading and checking inputs is what most errors are about.
 
 use std::fmt;
@@ -50,8 +50,25 @@ pub struct Classified {
 
 impl fmt::Display for Classified {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{:#}", self.error)
+        f.write_str(&message(&self.error))
     }
+}
+
+/// The error and its causes joined by `: `, leaving out a cause whose text
+/// the message already ends with (an error that prints its source, as the
+/// simulator's controller errors do, would otherwise say it twice).
+pub fn message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.is_empty() {
+            text = part;
+        } else if !text.ends_with(&part) {
+            text.push_str(": ");
+            text.push_str(&part);
+        }
+    }
+    text
 }
 
 impl std::error::Error for Classified {}
@@ -72,6 +89,17 @@ pub fn bad_input(error: impl Into<anyhow::Error>) -> anyhow::Error {
     })
 }
 
+/// The class of a simulator error: reading or checking the inputs is bad
+/// input; a run that went non-finite or an output that cannot be written
+/// is a failure ([`SimError::is_input`]).
+fn sim_class(e: &SimError) -> Class {
+    if e.is_input() {
+        Class::BadInput
+    } else {
+        Class::Failure
+    }
+}
+
 /// The class of `error`: the outermost [`Classified`] layer or classifying
 /// library error in its chain, else [`Class::BadInput`].
 pub fn class_of(error: &anyhow::Error) -> Class {
@@ -80,18 +108,12 @@ pub fn class_of(error: &anyhow::Error) -> Class {
             return c.class;
         }
         if let Some(e) = cause.downcast_ref::<SimError>() {
-            return match e {
-                // Inputs are read before a run starts; an I/O error after
-                // that is writing the outputs.
-                SimError::Io { .. } | SimError::NonFinite { .. } | SimError::Dynamics { .. } => {
-                    Class::Failure
-                }
-                _ => Class::BadInput,
-            };
+            return sim_class(e);
         }
         if let Some(e) = cause.downcast_ref::<ReproduceError>() {
             return match e {
                 ReproduceError::Output { .. } => Class::Failure,
+                ReproduceError::Sim { error, .. } => sim_class(error),
                 _ => Class::BadInput,
             };
         }
@@ -118,6 +140,42 @@ mod tests {
     }
 
     #[test]
+    fn a_cause_the_message_already_holds_is_said_once() {
+        #[derive(Debug)]
+        struct Inner;
+        impl fmt::Display for Inner {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("missing field `stiffness`")
+            }
+        }
+        impl std::error::Error for Inner {}
+        #[derive(Debug)]
+        struct Outer(Inner);
+        impl fmt::Display for Outer {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "a.toml: `controller`: {}", self.0)
+            }
+        }
+        impl std::error::Error for Outer {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.0)
+            }
+        }
+        let e = bad_input(Outer(Inner));
+        assert_eq!(
+            message(&e),
+            "a.toml: `controller`: missing field `stiffness`"
+        );
+        let e = Err::<(), _>(anyhow::Error::new(Outer(Inner)))
+            .context("loading")
+            .expect_err("an error");
+        assert_eq!(
+            message(&e),
+            "loading: a.toml: `controller`: missing field `stiffness`"
+        );
+    }
+
+    #[test]
     fn library_errors_carry_their_class() {
         let run = SimError::NonFinite {
             t: 1.0,
@@ -132,5 +190,31 @@ mod tests {
             message: "No space left on device".into(),
         };
         assert_eq!(class_of(&anyhow::Error::new(out)), Class::Failure);
+        // Reading an input is bad input, writing an output a failure.
+        let read = SimError::Io {
+            path: "a.toml".into(),
+            message: "No such file or directory".into(),
+        };
+        assert_eq!(class_of(&anyhow::Error::new(read)), Class::BadInput);
+        let write = SimError::Output {
+            path: "out/a.csv".into(),
+            message: "No space left on device".into(),
+        };
+        assert_eq!(class_of(&anyhow::Error::new(write)), Class::Failure);
+        // A run of the reproduction keeps the simulator's class.
+        let run = ReproduceError::Sim {
+            name: "nullspace".into(),
+            error: SimError::NonFinite {
+                t: 1.0,
+                step: 10,
+                what: "q",
+            },
+        };
+        assert_eq!(class_of(&anyhow::Error::new(run)), Class::Failure);
+        let bad = ReproduceError::Sim {
+            name: "nullspace".into(),
+            error: SimError::invalid("a.toml", "duration", "must be positive"),
+        };
+        assert_eq!(class_of(&anyhow::Error::new(bad)), Class::BadInput);
     }
 }

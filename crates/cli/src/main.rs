@@ -125,7 +125,7 @@ fn report(e: &anyhow::Error) -> ExitCode {
     let class = exit::class_of(e);
     if class != exit::Class::ClosedPipe {
         // Nothing more can be done if stderr fails too.
-        let _ = writeln!(std::io::stderr(), "error: {e:#}");
+        let _ = writeln!(std::io::stderr(), "error: {}", exit::message(e));
     }
     ExitCode::from(class.code())
 }

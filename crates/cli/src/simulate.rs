@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use impedance_experiments::reproduce::{reproduce, Options};
 use impedance_sim::dynamic::{bench_sim, DynSimulator};
-use impedance_sim::{robot_dof, Scenario};
+use impedance_sim::{robot_dof, LogMode, Scenario};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use crate::exit::{bad_input, failure};
@@ -76,10 +76,13 @@ fn check_scenario(scenario: &Path) -> Result<()> {
     check_dof(dof, &sc.robot_file)
 }
 
-/// Runs `impedance simulate`.
+/// Runs `impedance simulate`: the log is streamed to the CSV as the run
+/// goes (bounded memory for any duration), the summary printed; a run
+/// that failed or wrote non-finite values is a failure (exit 1).
 pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     check_scenario(&args.scenario)?;
-    let mut sim = DynSimulator::load(&args.scenario).map_err(bad_input)?;
+    let scenario = Scenario::load(&args.scenario).map_err(bad_input)?;
+    let mut sim = DynSimulator::with_log(&scenario, LogMode::Stream).map_err(bad_input)?;
     let pb = bar(1000, &args.scenario.display().to_string());
     let summary = sim.run_to_dir(&args.out, &mut |p| {
         pb.set_position((1000.0 * p.t / p.duration) as u64);
@@ -87,14 +90,33 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     pb.finish_and_clear();
     let summary = summary?;
     outln!("{}", serde_json::to_string_pretty(&summary)?)?;
-    if summary.status != "completed" {
-        return Err(failure(anyhow::anyhow!(
+    match summary.status.as_str() {
+        "completed" => Ok(()),
+        "non_finite" => {
+            let nf = &summary.non_finite;
+            let first = match (&nf.first, nf.first_t) {
+                (Some(w), Some(t)) => format!(", the first at t = {t} s in `{w}`"),
+                _ => String::new(),
+            };
+            let fields = if nf.summary_fields.is_empty() {
+                String::new()
+            } else {
+                format!("; not finite in the summary: {}", nf.summary_fields.join(", "))
+            };
+            Err(failure(anyhow::anyhow!(
+                "{}: the run wrote non-finite values: {} in {} CSV rows, {} controller ticks with non-finite statistics{first}{fields} (summary.json: `non_finite`)",
+                args.scenario.display(),
+                nf.values,
+                nf.rows,
+                nf.stats_ticks
+            )))
+        }
+        _ => Err(failure(anyhow::anyhow!(
             "{}: the run failed: {}",
             args.scenario.display(),
             summary.error.unwrap_or_default()
-        )));
+        ))),
     }
-    Ok(())
 }
 
 /// Runs `impedance reproduce`.
