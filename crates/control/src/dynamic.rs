@@ -33,8 +33,10 @@ use crate::robot::{load_robot, robot_dof, RobotError};
 #[non_exhaustive]
 pub enum DynError {
     /// A chain with a number of joints outside `1..=MAX_DOF`.
-    #[error("{}", dof_message(*.found))]
+    #[error("{file}: {}", dof_message(*.found))]
     Dof {
+        /// The robot file or URDF of the chain.
+        file: String,
         /// Its number of joints.
         found: usize,
     },
@@ -163,7 +165,7 @@ impl DynModel {
     pub fn from_chain(chain: &LoadedChain) -> Result<Self, DynError> {
         let urdf = |e: impedance_urdf::UrdfError| DynError::Robot(RobotError::Urdf(e.to_string()));
         crate::dof_build!(chain.dof(), ModelInner, N => chain.into_model::<N>().map(ModelState::new).map_err(urdf),
-            otherwise => Err(DynError::Dof { found: chain.dof() }))
+            otherwise => Err(DynError::Dof { file: chain.file.clone(), found: chain.dof() }))
         .map(DynModel)
     }
 
@@ -430,7 +432,7 @@ impl DynController {
                 input.x_d = ee_pose_at(&robot.model, &robot.q0);
                 Ok(ControllerState { controller, input, output: Output::default() })
             })
-        }, otherwise => Err(DynError::Dof { found: dof }))
+        }, otherwise => Err(DynError::Dof { file: robot_file.display().to_string(), found: dof }))
         .map(DynController)
     }
 

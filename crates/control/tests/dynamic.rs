@@ -240,3 +240,44 @@ fn a_cycle_on_slices_does_not_allocate() {
     assert_eq!(info.count_total, 0);
     assert!(tau_d.iter().all(|x| x.is_finite()));
 }
+
+/// A robot file with no joints or more than the build handles: the error
+/// names the file.
+#[test]
+fn an_unsupported_joint_count_names_the_robot_file() {
+    let dir = std::env::temp_dir().join(format!("impedance-dof-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    for n in [0, impedance_control::dof::MAX_DOF + 1] {
+        let list = |x: f64| format!("[{}]", vec![x.to_string(); n].join(", "));
+        let text = format!(
+            "name = \"odd\"\nurdf = \"odd.urdf\"\nee_frame = \"tool\"\n[initial]\nq = {}\n\
+             [joints]\nmotor_inertia = {}\nstiffness = {}\ndamping = {}\ncoulomb = {}\n\
+             viscous = {}\nfriction_smoothing = 0.01\ntau_max = {}\nvelocity_max_deg = {}\n\
+             [torque_loop]\nk_t = {}\nk_s = {}\n",
+            list(0.0),
+            list(0.1),
+            list(1000.0),
+            list(1.0),
+            list(0.0),
+            list(0.0),
+            list(100.0),
+            list(100.0),
+            list(1.0),
+            list(0.0)
+        );
+        let path = dir.join(format!("odd{n}.toml"));
+        std::fs::write(&path, text).expect("writes");
+        let config: toml::Value = toml::from_str(
+            "type = \"impedance\"\n[stiffness]\ntranslational = [1000, 1000, 1000]\nrotational = [50, 50, 50]\n",
+        )
+        .expect("toml");
+        let Err(e) = DynController::from_toml_value(&path, &config) else {
+            panic!("{n} joints accepted");
+        };
+        let msg = e.to_string();
+        assert!(msg.contains(&path.display().to_string()), "{msg}");
+        let what = if n == 0 { "no movable joint".to_string() } else { format!("{n} joints") };
+        assert!(msg.contains(&what), "{msg}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

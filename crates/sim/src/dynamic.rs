@@ -18,10 +18,11 @@ type AnyRun<const N: usize> = Run<N, AnyController<N>>;
 impedance_control::dof_enum!(enum RunInner of AnyRun);
 
 fn unsupported(scenario: &Scenario, dof: usize) -> SimError {
+    let robot = scenario.robot_file.display();
     let reason = if dof == 0 {
-        "the robot has no movable joint".to_string()
+        format!("{robot}: the robot has no movable joint")
     } else {
-        format!("the robot has {dof} joints; this build handles 1 to {MAX_DOF}")
+        format!("{robot}: the robot has {dof} joints; this build handles 1 to {MAX_DOF}")
     };
     SimError::invalid(&scenario.file.display().to_string(), "robot", reason)
 }
