@@ -204,16 +204,16 @@ mod tests {
         // A run of the reproduction keeps the simulator's class.
         let run = ReproduceError::Sim {
             name: "nullspace".into(),
-            error: SimError::NonFinite {
+            error: Box::new(SimError::NonFinite {
                 t: 1.0,
                 step: 10,
                 what: "q",
-            },
+            }),
         };
         assert_eq!(class_of(&anyhow::Error::new(run)), Class::Failure);
         let bad = ReproduceError::Sim {
             name: "nullspace".into(),
-            error: SimError::invalid("a.toml", "duration", "must be positive"),
+            error: Box::new(SimError::invalid("a.toml", "duration", "must be positive")),
         };
         assert_eq!(class_of(&anyhow::Error::new(bad)), Class::BadInput);
     }

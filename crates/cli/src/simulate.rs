@@ -101,7 +101,10 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             let fields = if nf.summary_fields.is_empty() {
                 String::new()
             } else {
-                format!("; not finite in the summary: {}", nf.summary_fields.join(", "))
+                format!(
+                    "; not finite in the summary: {}",
+                    nf.summary_fields.join(", ")
+                )
             };
             Err(failure(anyhow::anyhow!(
                 "{}: the run wrote non-finite values: {} in {} CSV rows, {} controller ticks with non-finite statistics{first}{fields} (summary.json: `non_finite`)",

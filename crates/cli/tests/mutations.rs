@@ -417,7 +417,10 @@ fn json_nulls(v: &Value, path: &str, out: &mut Vec<String>) {
 /// Loads, sets up and runs the first steps of a damaged scenario; what is
 /// wrong with the outcome.
 fn scenario_outcome(file: &Path, text: &str) -> Result<(), String> {
-    let name = file.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+    let name = file
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default();
     let named = |e: impedance_sim::SimError| {
         let msg = e.to_string();
         if [name, ".toml", ".urdf"].iter().any(|n| msg.contains(n)) {

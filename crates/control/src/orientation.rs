@@ -234,12 +234,27 @@ mod tests {
             Vector3::new(-0.2, 0.1, -0.97).normalize(),
         ];
         for a in axes {
-            for theta in [0.0, 1e-12, 1e-8, 1e-3, 0.5, 2.0, 2.2, 3.0, 3.14, std::f64::consts::PI] {
+            for theta in [
+                0.0,
+                1e-12,
+                1e-8,
+                1e-3,
+                0.5,
+                2.0,
+                2.2,
+                3.0,
+                3.1,
+                std::f64::consts::PI - 1e-6,
+                std::f64::consts::PI,
+            ] {
                 let w = a * theta;
                 let r = Rotation3::from_scaled_axis(w).into_inner();
                 let back = rotation_vector(&r);
                 let err = (back - w).norm();
-                assert!(err <= 1e-12 + 1e-9 * theta, "θ = {theta}: {back:?} vs {w:?}");
+                assert!(
+                    err <= 1e-12 + 1e-9 * theta,
+                    "θ = {theta}: {back:?} vs {w:?}"
+                );
             }
         }
         // tr R = 3 + 4e-16, a tiny rotation off by rounding: NaN through acos.

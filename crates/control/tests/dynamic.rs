@@ -276,7 +276,11 @@ fn an_unsupported_joint_count_names_the_robot_file() {
         };
         let msg = e.to_string();
         assert!(msg.contains(&path.display().to_string()), "{msg}");
-        let what = if n == 0 { "no movable joint".to_string() } else { format!("{n} joints") };
+        let what = if n == 0 {
+            "no movable joint".to_string()
+        } else {
+            format!("{n} joints")
+        };
         assert!(msg.contains(&what), "{msg}");
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -14,8 +14,8 @@
 mod common;
 
 use allocation_counter::measure;
-use common::*;
 use common::Rng as Lcg;
+use common::*;
 use impedance_control::{DynController, ImpedanceController, Input, Output};
 use impedance_rbd::Placement;
 use nalgebra::{SVector, Vector3, Vector6};
@@ -74,7 +74,11 @@ fn without_a_finite_pose_the_fallback_is_zero_torque() {
     ctrl.update(&nan, &mut out);
     assert!(out.diagnostics.fallback);
     let g = gravity_torque(&model, &q0);
-    assert!((out.tau_d - g).abs().max() <= 1e-12 * max_abs(&g), "{:?}", out.tau_d);
+    assert!(
+        (out.tau_d - g).abs().max() <= 1e-12 * max_abs(&g),
+        "{:?}",
+        out.tau_d
+    );
     // A NaN velocity with a finite position: the position is the pose.
     let mut ctrl = ImpedanceController::new(&model, &cfg).expect("config");
     let mut nan_qd = Input::hold(q0, V7::zeros(), x_d);
@@ -101,7 +105,11 @@ fn an_x_d_that_is_not_a_rotation_is_rejected() {
         let mut ctrl = ImpedanceController::new(&model, &cfg).expect("config");
         let out = step(&mut ctrl, &q, &V7::zeros(), &Placement::new(rot, x0.trans));
         assert_eq!(out.diagnostics.fallback, !accepted, "{what}");
-        assert_eq!(out.diagnostics.rejected_inputs, u64::from(!accepted), "{what}");
+        assert_eq!(
+            out.diagnostics.rejected_inputs,
+            u64::from(!accepted),
+            "{what}"
+        );
         if !accepted {
             assert!((out.tau_d - g).abs().max() <= 1e-12 * max_abs(&g), "{what}");
         }
@@ -179,7 +187,11 @@ const DESIGNS: [&str; 3] = ["constant", "factorization", "double_diagonalization
 fn check(out: &Output<7>, what: &str) -> Result<(), TestCaseError> {
     for (i, t) in out.tau_d.iter().enumerate() {
         prop_assert!(t.is_finite(), "{what}: τ_d[{i}] = {t}");
-        prop_assert!(t.abs() <= LIMITS[i], "{what}: |τ_d[{i}]| = {t} > {}", LIMITS[i]);
+        prop_assert!(
+            t.abs() <= LIMITS[i],
+            "{what}: |τ_d[{i}]| = {t} > {}",
+            LIMITS[i]
+        );
     }
     Ok(())
 }

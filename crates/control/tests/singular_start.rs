@@ -43,7 +43,11 @@ fn at_rest_at_q_zero_the_torque_is_the_spring_of_the_law() {
     let k = Matrix6::from_diagonal(&Vector6::new(4000.0, 4000.0, 4000.0, 300.0, 300.0, 300.0));
     let expected = gravity_torque(&model, &q) - ee_jac(&model, &q).transpose() * (k * e);
     let err = (out.tau_d - expected).abs().max();
-    assert!(err <= 1e-9 * expected.abs().max(), "{err:e}: {:?} vs {expected:?}", out.tau_d);
+    assert!(
+        err <= 1e-9 * expected.abs().max(),
+        "{err:e}: {:?} vs {expected:?}",
+        out.tau_d
+    );
     // The regularised Λ is bounded in the missing directions by the floor:
     // Λ⁻¹_kk ≥ δ² f d̄ (δ² = 0.05 by default, d̄ the largest diagonal entry
     // of its block of the raw Λ⁻¹ = J M̄⁻¹ Jᵀ).
@@ -55,7 +59,11 @@ fn at_rest_at_q_zero_the_torque_is_the_spring_of_the_law() {
         let top = (block..block + 3).map(|i| raw[(i, i)]).fold(0.0, f64::max);
         for i in block..block + 3 {
             let floor = 0.05 * RIDGE_FLOOR * top;
-            assert!(li[(i, i)] >= floor * (1.0 - 1e-12), "{i}: {} < {floor}", li[(i, i)]);
+            assert!(
+                li[(i, i)] >= floor * (1.0 - 1e-12),
+                "{i}: {} < {floor}",
+                li[(i, i)]
+            );
             assert!(l[(i, i)] <= 1.0 / floor * (1.0 + 1e-9), "{i}");
         }
     }

@@ -675,7 +675,8 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         // Stable: entries at the same time keep the order of the file.
         events.sort_by(|a, b| a.0.total_cmp(&b.0));
         if !events.is_empty() {
-            let mut probe = F::build(&ctx, &config).map_err(controller_error("controller".into()))?;
+            let mut probe =
+                F::build(&ctx, &config).map_err(controller_error("controller".into()))?;
             for (_, i, _, command) in &events {
                 probe
                     .apply(command)
@@ -754,13 +755,11 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
             if let Err(e) = self.controller.apply(command) {
                 self.entry_ok = false;
                 self.events_rejected += 1;
-                self.event_errors.push(format!("events[{i}] at t = {te} s: {e}"));
+                self.event_errors
+                    .push(format!("events[{i}] at t = {te} s: {e}"));
             }
             self.next_event += 1;
-            let last_of_entry = self
-                .events
-                .get(self.next_event)
-                .is_none_or(|next| next.2);
+            let last_of_entry = self.events.get(self.next_event).is_none_or(|next| next.2);
             if last_of_entry && self.entry_ok {
                 self.events_applied += 1;
             }
@@ -787,7 +786,13 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         } else {
             sim.reading().tau
         };
-        let mut bad = [!ep.is_finite(), !er.is_finite(), !force.is_finite(), false, false];
+        let mut bad = [
+            !ep.is_finite(),
+            !er.is_finite(),
+            !force.is_finite(),
+            false,
+            false,
+        ];
         for i in 0..N {
             let v = sim.plant.state.qd[i].abs() / p.qd_max[i];
             bad[3] |= !v.is_finite();
@@ -807,7 +812,9 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         }
         let tick = sim.plant.step / sim.schedule.controller;
         if tick.is_multiple_of(self.decimation) {
-            let (values, column) = self.log.push(sim, &self.controller, &e, self.events_rejected);
+            let (values, column) = self
+                .log
+                .push(sim, &self.controller, &e, self.events_rejected);
             if values > 0 {
                 nf.values += values;
                 nf.rows += 1;

@@ -622,7 +622,10 @@ impl Scenario {
             Some("is empty".to_string())
         } else if n.len() > MAX_NAME_LEN {
             Some(format!("is {} bytes long; at most {MAX_NAME_LEN}", n.len()))
-        } else if let Some(c) = n.chars().find(|c| matches!(c, '/' | '\\') || c.is_control()) {
+        } else if let Some(c) = n
+            .chars()
+            .find(|c| matches!(c, '/' | '\\') || c.is_control())
+        {
             Some(format!("contains {c:?}; it names the CSV file"))
         } else if n.starts_with('.') {
             Some("starts with `.`; it names the CSV file".to_string())

@@ -64,10 +64,22 @@ fn run(sc: &Scenario, dir: &Path) -> (Summary, Vec<Vec<String>>) {
 fn check_table(what: &str, summary: &Summary, records: &[Vec<String>]) {
     let header = &records[0];
     assert_eq!(header[0], "t[s]", "{what}");
-    assert_eq!(summary.columns, header.len(), "{what}: columns in summary.json");
-    assert_eq!(summary.rows, records.len() - 1, "{what}: rows in summary.json");
+    assert_eq!(
+        summary.columns,
+        header.len(),
+        "{what}: columns in summary.json"
+    );
+    assert_eq!(
+        summary.rows,
+        records.len() - 1,
+        "{what}: rows in summary.json"
+    );
     for (r, rec) in records.iter().enumerate().skip(1) {
-        assert_eq!(rec.len(), header.len(), "{what}: row {r} against the header");
+        assert_eq!(
+            rec.len(),
+            header.len(),
+            "{what}: row {r} against the header"
+        );
         for (c, f) in rec.iter().enumerate() {
             let v: f64 = f
                 .parse()
@@ -107,7 +119,10 @@ fn every_scenario_writes_a_table_a_csv_reader_reads() {
         with_commas += usize::from(records[0].iter().any(|n| n.contains(',')));
     }
     // The impedance scenarios have diagnostics named with commas.
-    assert!(with_commas >= 4, "{with_commas} headers with a comma in a name");
+    assert!(
+        with_commas >= 4,
+        "{with_commas} headers with a comma in a name"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -135,7 +150,12 @@ fn numbers_are_short_and_read_back_exactly() {
     for (r, rec) in records.iter().skip(1).enumerate() {
         for (c, (f, v)) in rec.iter().zip(log.row(r)).enumerate() {
             let back: f64 = f.parse().expect("a number");
-            assert_eq!(back.to_bits(), v.to_bits(), "row {r}, {}: {f}", log.columns[c]);
+            assert_eq!(
+                back.to_bits(),
+                v.to_bits(),
+                "row {r}, {}: {f}",
+                log.columns[c]
+            );
             assert!(f.len() <= 24, "row {r}, {}: {f}", log.columns[c]);
             tiny += usize::from(*v != 0.0 && v.abs() < 1e-12);
         }
@@ -174,6 +194,10 @@ fn the_readme_scenario_runs_as_printed() {
     assert_eq!(summary.fallback_cycles, 0);
     check_table("README", &summary, &records);
     // The 40 mm step is reached within a millimetre.
-    assert!(summary.stats.final_pos_error_m < 1e-3, "{}", summary.stats.final_pos_error_m);
+    assert!(
+        summary.stats.final_pos_error_m < 1e-3,
+        "{}",
+        summary.stats.final_pos_error_m
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

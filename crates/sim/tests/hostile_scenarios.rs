@@ -57,7 +57,10 @@ fn setup(text: &str) -> Result<DynSimulator, SimError> {
 
 /// A good event first, so that the index in the message is the bad one's.
 fn with_event(base: &str, event: &str) -> String {
-    format!("{base}\n[[events]]\nt = 0.05\n{}\n[[events]]\nt = 0.1\n{event}\n", good_event(base))
+    format!(
+        "{base}\n[[events]]\nt = 0.05\n{}\n[[events]]\nt = 0.1\n{event}\n",
+        good_event(base)
+    )
 }
 
 fn good_event(base: &str) -> &'static str {
@@ -71,11 +74,31 @@ fn good_event(base: &str) -> &'static str {
 #[test]
 fn every_event_is_checked_when_the_scenario_is_set_up() {
     let cases = [
-        (IMPEDANCE, "stiffness = { translational = [-1, 1000, 1000], rotational = [100, 100, 100] }", "stiffness"),
-        (IMPEDANCE, "stiffness = { translational = [nan, 1000, 1000], rotational = [100, 100, 100] }", "stiffness"),
-        (IMPEDANCE, "xi = [3, 0.7, 0.7, 0.7, 0.7, 0.7]", "damping.xi[0]"),
-        (IMPEDANCE, "law = \"inertia_shaping\"", "inertia_shaping.lambda_d"),
-        (IMPEDANCE, "type = \"gains\"\nk_trans = [10, 10, 10]", "gravity_pd"),
+        (
+            IMPEDANCE,
+            "stiffness = { translational = [-1, 1000, 1000], rotational = [100, 100, 100] }",
+            "stiffness",
+        ),
+        (
+            IMPEDANCE,
+            "stiffness = { translational = [nan, 1000, 1000], rotational = [100, 100, 100] }",
+            "stiffness",
+        ),
+        (
+            IMPEDANCE,
+            "xi = [3, 0.7, 0.7, 0.7, 0.7, 0.7]",
+            "damping.xi[0]",
+        ),
+        (
+            IMPEDANCE,
+            "law = \"inertia_shaping\"",
+            "inertia_shaping.lambda_d",
+        ),
+        (
+            IMPEDANCE,
+            "type = \"gains\"\nk_trans = [10, 10, 10]",
+            "gravity_pd",
+        ),
         (PD, "projection = \"n3\"", "impedance"),
         (PD, "type = \"gains\"\nk_trans = [-10, 10, 10]", "k_trans"),
     ];
@@ -90,7 +113,10 @@ fn every_event_is_checked_when_the_scenario_is_set_up() {
             matches!(&err, SimError::Controller { key, .. } if key == "events[1]"),
             "{event}: {msg}"
         );
-        assert!(msg.contains("bad.toml") && msg.contains(key), "{event}: {msg}");
+        assert!(
+            msg.contains("bad.toml") && msg.contains(key),
+            "{event}: {msg}"
+        );
     }
     // The good events alone are fine.
     setup(&with_event(IMPEDANCE, "projection = \"n3\"")).expect("good events");
@@ -151,7 +177,8 @@ fn a_change_refused_at_run_time_is_counted_and_logged() {
     assert_eq!(s.events_rejected, 1);
     assert_eq!(s.events_applied, 0);
     assert!(
-        s.event_errors[0].contains("events[0]") && s.event_errors[0].contains("refused once running"),
+        s.event_errors[0].contains("events[0]")
+            && s.event_errors[0].contains("refused once running"),
         "{:?}",
         s.event_errors
     );
@@ -187,9 +214,18 @@ fn unexplained_nulls(s: &Summary) -> Vec<String> {
     found
         .into_iter()
         .filter(|p| {
-            let optional = [".error", ".first_fallback_t", ".non_finite.first_t", ".non_finite.first"];
+            let optional = [
+                ".error",
+                ".first_fallback_t",
+                ".non_finite.first_t",
+                ".non_finite.first",
+            ];
             !optional.contains(&p.as_str())
-                && !s.non_finite.summary_fields.iter().any(|f| p.starts_with(&format!(".{f}")))
+                && !s
+                    .non_finite
+                    .summary_fields
+                    .iter()
+                    .any(|f| p.starts_with(&format!(".{f}")))
         })
         .collect()
 }
@@ -212,7 +248,11 @@ fn overflowing_values_flag_the_summary() {
         assert!((0.0..=0.3).contains(&t), "{what}: {t}");
         assert!(!nf.first.clone().unwrap_or_default().is_empty(), "{what}");
         assert!(sim.non_finite_log().is_some());
-        assert!(unexplained_nulls(&s).is_empty(), "{what}: {:?}", unexplained_nulls(&s));
+        assert!(
+            unexplained_nulls(&s).is_empty(),
+            "{what}: {:?}",
+            unexplained_nulls(&s)
+        );
     }
     // The same scenarios without the overflow complete, and their summaries
     // have no null but the absent optional fields.
@@ -221,7 +261,11 @@ fn overflowing_values_flag_the_summary() {
         sim.run(&mut |_| {}).expect("runs");
         let s = sim.summary(1.0);
         assert_eq!(s.status, "completed");
-        assert!(unexplained_nulls(&s).is_empty(), "{:?}", unexplained_nulls(&s));
+        assert!(
+            unexplained_nulls(&s).is_empty(),
+            "{:?}",
+            unexplained_nulls(&s)
+        );
     }
 }
 
@@ -231,7 +275,10 @@ fn a_name_that_cannot_name_a_file_is_refused_at_load() {
         let text = format!("name = \"{name}\"\n{PD}");
         let err = scenario_result("bad", &text).expect_err(name);
         let msg = err.to_string();
-        assert!(msg.contains("`name`") && msg.contains("bad.toml"), "{name}: {msg}");
+        assert!(
+            msg.contains("`name`") && msg.contains("bad.toml"),
+            "{name}: {msg}"
+        );
     }
     scenario_result("bad", &format!("name = \"run-1_b.2\"\n{PD}")).expect("a plain name");
 }
@@ -246,8 +293,14 @@ fn a_massless_robot_is_refused_at_set_up() {
     };
     let msg = err.to_string();
     assert!(err.is_input(), "{msg}");
-    assert!(msg.contains("`robot`") && msg.contains("massless.toml"), "{msg}");
-    assert!(msg.contains("not positive definite") && msg.contains("<inertial>"), "{msg}");
+    assert!(
+        msg.contains("`robot`") && msg.contains("massless.toml"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("not positive definite") && msg.contains("<inertial>"),
+        "{msg}"
+    );
     // In rigid mode the motor inertia alone makes M + B positive definite.
     setup(&format!("{text}[plant]\nmode = \"rigid\"\n")).expect("rigid: M + B > 0");
     assert!(start.elapsed().as_secs_f64() < 60.0);
@@ -296,12 +349,18 @@ fn the_default_step_comes_from_the_robots_stability_bound() {
     // A stiffer plant (K × 4: twice the frequencies): the default follows its
     // bound instead of failing against it.
     for (scale, method) in [(4.0, "rk4"), (4.0, "semi_implicit"), (0.25, "rk4")] {
-        let text = format!("{PD}\n[plant]\nstiffness_scale = {scale}\n[integrator]\nmethod = \"{method}\"\n");
+        let text = format!(
+            "{PD}\n[plant]\nstiffness_scale = {scale}\n[integrator]\nmethod = \"{method}\"\n"
+        );
         let mut sim = setup(&text).unwrap_or_else(|e| panic!("{scale} {method}: {e}"));
         let s = sim.summary(0.0);
         let torque = s.rates.torque_hz;
         let m = (s.rates.plant_hz / torque).round();
-        assert_eq!(s.rates.plant_hz, m * torque, "a multiple of the torque loop");
+        assert_eq!(
+            s.rates.plant_hz,
+            m * torque,
+            "a multiple of the torque loop"
+        );
         assert!(s.dt <= s.dt_max, "{scale} {method}: stable");
         assert!(
             m == 1.0 || 1.0 / ((m - 1.0) * torque) > s.dt_max,
@@ -321,7 +380,12 @@ fn long_runs_are_refused_in_memory_and_streamed_to_disk() {
     let long = PD.replace("duration = 0.3", "duration = 3e5");
     let sc = scenario("long", &long);
     match DynSimulator::new(&sc) {
-        Err(SimError::LogTooLarge { rows, columns, limit, .. }) => {
+        Err(SimError::LogTooLarge {
+            rows,
+            columns,
+            limit,
+            ..
+        }) => {
             assert!(rows as f64 * columns as f64 > limit as f64);
             assert_eq!(limit, MAX_LOG_VALUES);
         }
@@ -379,15 +443,20 @@ fn a_summary_that_cannot_be_written_leaves_no_partial_file() {
     // A folder where summary.json goes: the temporary file is written, the
     // rename onto it fails.
     std::fs::create_dir_all(dir.join("summary.json")).expect("dir");
-    let err = run_scenario::<7, GravityPdFactory>(&sc, &dir, &mut |_| {}).expect_err("cannot write");
+    let err =
+        run_scenario::<7, GravityPdFactory>(&sc, &dir, &mut |_| {}).expect_err("cannot write");
     assert!(matches!(err, SimError::Output { .. }), "{err}");
     assert!(!err.is_input());
-    assert!(!dir.join("summary.json.partial").exists(), "a partial summary is left");
+    assert!(
+        !dir.join("summary.json.partial").exists(),
+        "a partial summary is left"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     // The same for the CSV: no `.nosummary.csv.partial`, no CSV.
     let dir = out_dir("nocsv");
     std::fs::create_dir_all(dir.join("nosummary.csv")).expect("dir");
-    let err = run_scenario::<7, GravityPdFactory>(&sc, &dir, &mut |_| {}).expect_err("cannot write");
+    let err =
+        run_scenario::<7, GravityPdFactory>(&sc, &dir, &mut |_| {}).expect_err("cannot write");
     assert!(matches!(err, SimError::Output { .. }), "{err}");
     assert!(!dir.join(".nosummary.csv.partial").exists());
     let _ = std::fs::remove_dir_all(&dir);

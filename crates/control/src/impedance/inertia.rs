@@ -6,8 +6,8 @@ use nalgebra::{Matrix6, SMatrix};
 
 use super::ImpedanceController;
 use crate::linalg::{gram, Cholesky};
-use crate::tolerances::RIDGE_FLOOR;
 use crate::robot::reduced_inertia;
+use crate::tolerances::RIDGE_FLOOR;
 
 /// What the inertia step reports.
 #[derive(Clone, Copy, Debug)]

@@ -44,8 +44,8 @@ pub enum ReproduceError {
     Sim {
         /// Run (or experiment) name.
         name: String,
-        /// The simulator's error.
-        error: impedance_sim::SimError,
+        /// The simulator's error (boxed: it is large).
+        error: Box<impedance_sim::SimError>,
     },
     /// An output could not be written.
     #[error("{path}: {message}")]
@@ -72,7 +72,7 @@ fn run_error(name: &str, message: impl ToString) -> ReproduceError {
 fn sim_error(name: &str, error: impedance_sim::SimError) -> ReproduceError {
     ReproduceError::Sim {
         name: name.to_string(),
-        error,
+        error: Box::new(error),
     }
 }
 
