@@ -33,8 +33,10 @@ use crate::robot::{load_robot, robot_dof, Robot, RobotError, RobotParams};
 #[non_exhaustive]
 pub enum DynError {
     /// A chain with a number of joints outside `1..=MAX_DOF`.
-    #[error("{}", dof_message(*.found))]
+    #[error("{file}: {}", dof_message(*.found))]
     Dof {
+        /// The robot file or URDF of the chain.
+        file: String,
         /// Its number of joints.
         found: usize,
     },
@@ -176,7 +178,7 @@ impl DynModel {
     pub fn from_chain(chain: &LoadedChain) -> Result<Self, DynError> {
         let urdf = |e: impedance_urdf::UrdfError| DynError::Robot(RobotError::Urdf(e.to_string()));
         crate::dof_build!(chain.dof(), ModelInner, N => chain.into_model::<N>().map(ModelState::new).map_err(urdf),
-            otherwise => Err(DynError::Dof { found: chain.dof() }))
+            otherwise => Err(DynError::Dof { file: chain.file.clone(), found: chain.dof() }))
         .map(DynModel)
     }
 
@@ -421,7 +423,7 @@ impl DynRobot {
     pub fn load(robot_file: &Path) -> Result<Self, DynError> {
         let dof = robot_dof(robot_file)?;
         crate::dof_build!(dof, RobotInner, N => load_robot::<N>(robot_file).map_err(DynError::from),
-            otherwise => Err(DynError::Dof { found: dof }))
+            otherwise => Err(DynError::Dof { file: robot_file.display().to_string(), found: dof }))
         .map(DynRobot)
     }
 
@@ -728,7 +730,10 @@ impl DynController {
     /// `None`).
     ///
     /// # Errors
-    /// [`DynError::Length`].
+    /// [`DynError::Length`]; [`DynError::Config`] naming `rotation` if it is
+    /// not a rotation matrix ([`crate::orientation::is_rotation`]: finite,
+    /// orthonormal within [`crate::tolerances::ROTATION_TOL`], `det = +1`).
+    /// Nothing is changed then.
     pub fn set_setpoint(
         &mut self,
         position: &[f64],
@@ -739,6 +744,15 @@ impl DynController {
         let p: Vector3<f64> = vector("position", position)?;
         check("rotation", rotation, 9)?;
         let r = Matrix3::from_row_slice(rotation);
+        if !crate::orientation::is_rotation(&r) {
+            return Err(DynError::Config(ConfigError::Invalid {
+                key: "rotation",
+                reason: format!(
+                    "{rotation:?} is not a rotation matrix (RᵀR = I within {:e}, det R = +1)",
+                    crate::tolerances::ROTATION_TOL
+                ),
+            }));
+        }
         let six = |what, v: Option<&[f64]>| v.map_or(Ok(Vector6::zeros()), |v| vector(what, v));
         let (v_d, a_d) = (six("twist", twist)?, six("acceleration", acceleration)?);
         crate::dof_match!(&mut self.0, ControllerInner, s => {

@@ -1355,13 +1355,14 @@ fn writer(
     let mut w = BufWriter::new(File::create(&path).map_err(err)?);
     write_csv_header(&mut w, &columns).map_err(err)?;
     let mut row = vec![0.0; consumer.width()];
+    let mut buf = String::with_capacity(32);
     let mut rows = 0usize;
     let mut flushed = Instant::now();
     loop {
         let finishing = done.load(Ordering::Acquire);
         let mut any = false;
         while consumer.pop(&mut row) {
-            write_csv_row(&mut w, &row).map_err(err)?;
+            write_csv_row(&mut w, &row, &mut buf).map_err(err)?;
             rows += 1;
             any = true;
         }

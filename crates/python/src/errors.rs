@@ -80,7 +80,7 @@ pub fn dyn_error(e: DynError) -> PyErr {
 /// A simulator error: input errors as `ScenarioError` (key and file), run
 /// failures as `SimulationError`.
 pub fn sim_error(e: SimError) -> PyErr {
-    let kind = if e.is_input_error() {
+    let kind = if e.is_input() {
         Kind::Scenario
     } else {
         Kind::Simulation

@@ -113,7 +113,7 @@ fn scenario_errors_name_their_key() {
             .err()
             .expect("refused");
         assert_eq!(e.file(), Some(file.display().to_string().as_str()), "{e}");
-        assert!(e.is_input_error());
+        assert!(e.is_input());
         e.key()
     };
     assert_eq!(
