@@ -85,8 +85,7 @@ def run_client(tmp_path, *args, timeout=120):
 def read_csv(path):
     with open(path) as f:
         rows = list(csv.reader(f))
-    # Column names may contain commas inside brackets; the leading columns
-    # used here do not, so their positions in the split header are right.
+    # Names holding commas (the diagnostics') are quoted in the header.
     header = rows[0]
     return header, [[float(v) for v in r] for r in rows[1:]]
 

@@ -203,12 +203,15 @@ def test_torque_over_the_limit_gives_a_reflex(server):
 
 
 def test_missed_commands_give_a_communication_reflex(server):
-    server("127.0.0.18")
+    # The answered cycles must all be in time, also on a loaded machine:
+    # server and client loop under SCHED_FIFO as in the wall-clock PD test.
+    server("127.0.0.18", "--realtime")
     robot = pf.Robot("127.0.0.18", IGNORE)
     ctl = robot.start_torque_control()
-    for _ in range(100):
-        ctl.readOnce()
-        ctl.writeOnce(pf.Torques([0.0] * 7))
+    with realtime_priority():
+        for _ in range(100):
+            ctl.readOnce()
+            ctl.writeOnce(pf.Torques([0.0] * 7))
     time.sleep(0.2)  # the client stops answering
     with pytest.raises(pf.ControlException) as info:
         for _ in range(10):

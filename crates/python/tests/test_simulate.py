@@ -4,6 +4,7 @@ its channels, and its errors."""
 
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 
@@ -27,12 +28,13 @@ def test_a_scenario_is_the_command_line_s_run(impedance_bin, tmp_path):
         capture_output=True,
     )
     summary = json.loads((tmp_path / "summary.json").read_text())
-    lines = (tmp_path / f"{summary['scenario']}.csv").read_text().splitlines()
+    with open(tmp_path / f"{summary['scenario']}.csv", newline="") as f:
+        rows = list(csv.reader(f))
     run = impedance.simulate(str(SCENARIO))
-    # The header is the column names joined by commas (some names hold
-    # commas themselves, so it is compared as one line).
-    assert ",".join(run.columns) == lines[0]
-    cli = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    # The header read by a CSV reader (names holding commas are quoted) is
+    # the column names.
+    assert run.columns == rows[0]
+    cli = np.array([[float(x) for x in row] for row in rows[1:]])
     assert run.data.shape == cli.shape
     # The CSV holds each f64 as its shortest round-trip text: equal values.
     assert np.array_equal(run.data, cli, equal_nan=True)
