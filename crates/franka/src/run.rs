@@ -44,7 +44,7 @@ use impedance_fci::service::{MoveStatus, SetCollisionBehaviorRequest};
 use impedance_fci::{ErrorFlag, RobotMode};
 use impedance_rbd::{Data, Model, Placement};
 use impedance_sim::runner::{
-    write_csv_header, write_csv_row, write_summary, FinalState, RatesSummary,
+    channel_columns, write_csv_header, write_csv_row, write_summary, FinalState, RatesSummary,
 };
 use impedance_sim::{pose_error, RunStats, Scenario, Segment, Summary, Trajectory};
 use nalgebra::{Vector3, Vector6};
@@ -538,68 +538,31 @@ enum Group {
 fn columns(channels: &[String], diagnostics: &[String]) -> (Vec<String>, Vec<Group>) {
     let mut cols = vec!["t[s]".to_string()];
     let mut groups = Vec::new();
-    let joint = |cols: &mut Vec<String>, name: &str, unit: &str| {
-        for i in 1..=DOF {
-            cols.push(format!("{name}{i}[{unit}]"));
-        }
-    };
-    let xyz = ["x", "y", "z"];
     for c in channels {
-        let g = match c.as_str() {
-            "q" => {
-                joint(&mut cols, "q", "rad");
-                Group::Q
-            }
-            "qd" => {
-                joint(&mut cols, "qd", "rad/s");
-                Group::Qd
-            }
-            "theta" => {
-                joint(&mut cols, "theta", "rad");
-                Group::Theta
-            }
-            "theta_dot" => {
-                joint(&mut cols, "theta_dot", "rad/s");
-                Group::ThetaDot
-            }
-            "tau" => {
-                joint(&mut cols, "tau", "N*m");
-                Group::Tau
-            }
-            "tau_d" => {
-                joint(&mut cols, "tau_d", "N*m");
-                Group::TauD
-            }
+        let (g, named) = match c.as_str() {
+            "q" => (Group::Q, "q"),
+            "qd" => (Group::Qd, "qd"),
+            "theta" => (Group::Theta, "theta"),
+            "theta_dot" => (Group::ThetaDot, "theta_dot"),
+            "tau" => (Group::Tau, "tau"),
+            "tau_d" => (Group::TauD, "tau_d"),
             // The robot's motor torques are not reported; the command
             // sent (without gravity) takes their place.
-            "tau_m" => {
-                joint(&mut cols, "tau_cmd", "N*m");
-                Group::TauCmd
-            }
-            "x" => {
-                cols.extend(xyz.iter().map(|a| format!("x_{a}[m]")));
-                Group::X
-            }
-            "x_d" => {
-                cols.extend(xyz.iter().map(|a| format!("x_d_{a}[m]")));
-                Group::Xd
-            }
-            "e_x" => {
-                cols.extend(xyz.iter().map(|a| format!("e_{a}[m]")));
-                cols.extend(xyz.iter().map(|a| format!("e_r{a}[rad]")));
-                Group::Ex
-            }
+            "tau_m" => (Group::TauCmd, ""),
+            "x" => (Group::X, "x"),
+            "x_d" => (Group::Xd, "x_d"),
+            "e_x" => (Group::Ex, "e_x"),
             // The robot's estimate O_F_ext_hat_K for both.
-            "f_ext" | "f_meas" => {
-                cols.extend(xyz.iter().map(|a| format!("f_ext_{a}[N]")));
-                cols.extend(xyz.iter().map(|a| format!("m_ext_{a}[N*m]")));
-                Group::Fext
-            }
-            _ => {
-                cols.extend(diagnostics.iter().cloned());
-                Group::Diagnostics
-            }
+            "f_ext" | "f_meas" => (Group::Fext, "f_ext"),
+            _ => (Group::Diagnostics, ""),
         };
+        match g {
+            Group::TauCmd => cols.extend((1..=DOF).map(|i| format!("tau_cmd{i}[N*m]"))),
+            Group::Diagnostics => cols.extend(diagnostics.iter().cloned()),
+            _ => {
+                channel_columns(named, DOF, &mut cols);
+            }
+        }
         if !groups.contains(&g) {
             groups.push(g);
         } else {

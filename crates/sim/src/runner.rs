@@ -142,71 +142,26 @@ impl Log {
     fn header(channels: &[String], n: usize, diagnostics: &[String]) -> Self {
         let mut columns = vec!["t[s]".to_string()];
         let mut groups = Vec::new();
-        let joint = |columns: &mut Vec<String>, name: &str, unit: &str| {
-            for i in 1..=n {
-                columns.push(format!("{name}{i}[{unit}]"));
-            }
-        };
-        let xyz = ["x", "y", "z"];
         for c in channels {
             let g = match c.as_str() {
-                "q" => {
-                    joint(&mut columns, "q", "rad");
-                    Group::Q
-                }
-                "qd" => {
-                    joint(&mut columns, "qd", "rad/s");
-                    Group::Qd
-                }
-                "theta" => {
-                    joint(&mut columns, "theta", "rad");
-                    Group::Theta
-                }
-                "theta_dot" => {
-                    joint(&mut columns, "theta_dot", "rad/s");
-                    Group::ThetaDot
-                }
-                "tau" => {
-                    joint(&mut columns, "tau", "N*m");
-                    Group::Tau
-                }
-                "tau_d" => {
-                    joint(&mut columns, "tau_d", "N*m");
-                    Group::TauD
-                }
-                "tau_m" => {
-                    joint(&mut columns, "tau_m", "N*m");
-                    Group::TauM
-                }
-                "x" => {
-                    columns.extend(xyz.iter().map(|a| format!("x_{a}[m]")));
-                    Group::X
-                }
-                "x_d" => {
-                    columns.extend(xyz.iter().map(|a| format!("x_d_{a}[m]")));
-                    Group::Xd
-                }
-                "e_x" => {
-                    columns.extend(xyz.iter().map(|a| format!("e_{a}[m]")));
-                    columns.extend(xyz.iter().map(|a| format!("e_r{a}[rad]")));
-                    Group::Ex
-                }
-                "f_ext" => {
-                    columns.extend(xyz.iter().map(|a| format!("f_ext_{a}[N]")));
-                    columns.extend(xyz.iter().map(|a| format!("m_ext_{a}[N*m]")));
-                    Group::Fext
-                }
-                "f_meas" => {
-                    columns.extend(xyz.iter().map(|a| format!("f_meas_{a}[N]")));
-                    columns.extend(xyz.iter().map(|a| format!("m_meas_{a}[N*m]")));
-                    Group::Fmeas
-                }
-                _ => {
-                    columns.extend(diagnostics.iter().cloned());
-                    columns.extend(SIM_DIAGNOSTICS.iter().map(|s| s.to_string()));
-                    Group::Diagnostics
-                }
+                "q" => Group::Q,
+                "qd" => Group::Qd,
+                "theta" => Group::Theta,
+                "theta_dot" => Group::ThetaDot,
+                "tau" => Group::Tau,
+                "tau_d" => Group::TauD,
+                "tau_m" => Group::TauM,
+                "x" => Group::X,
+                "x_d" => Group::Xd,
+                "e_x" => Group::Ex,
+                "f_ext" => Group::Fext,
+                "f_meas" => Group::Fmeas,
+                _ => Group::Diagnostics,
             };
+            if !channel_columns(c, n, &mut columns) {
+                columns.extend(diagnostics.iter().cloned());
+                columns.extend(SIM_DIAGNOSTICS.iter().map(|s| s.to_string()));
+            }
             groups.push(g);
         }
         Self {
@@ -399,6 +354,43 @@ impl Log {
             .and_then(|()| w.flush())
             .map_err(|e| SimError::output(path, &e))
     }
+}
+
+/// Appends the CSV column names of the signal channel `channel` (`q`, `qd`,
+/// `theta`, `theta_dot`, `tau`, `tau_d`, `tau_m` per joint of `joints`;
+/// `x`, `x_d` per axis; `e_x`, `f_ext`, `f_meas` per axis, translation then
+/// rotation), each with its unit in brackets (`q3[rad]`, `e_ry[rad]`), as
+/// the simulator's log names them; `false` (nothing appended) for any other
+/// name (the diagnostics).
+pub fn channel_columns(channel: &str, joints: usize, out: &mut Vec<String>) -> bool {
+    let (name, unit) = match channel {
+        "q" => ("q", "rad"),
+        "qd" => ("qd", "rad/s"),
+        "theta" => ("theta", "rad"),
+        "theta_dot" => ("theta_dot", "rad/s"),
+        "tau" => ("tau", "N*m"),
+        "tau_d" => ("tau_d", "N*m"),
+        "tau_m" => ("tau_m", "N*m"),
+        _ => ("", ""),
+    };
+    if !name.is_empty() {
+        out.extend((1..=joints).map(|i| format!("{name}{i}[{unit}]")));
+        return true;
+    }
+    let xyz = ["x", "y", "z"];
+    let (lin, ang): ((&str, &str), Option<(&str, &str)>) = match channel {
+        "x" => (("x_", "m"), None),
+        "x_d" => (("x_d_", "m"), None),
+        "e_x" => (("e_", "m"), Some(("e_r", "rad"))),
+        "f_ext" => (("f_ext_", "N"), Some(("m_ext_", "N*m"))),
+        "f_meas" => (("f_meas_", "N"), Some(("m_meas_", "N*m"))),
+        _ => return false,
+    };
+    out.extend(xyz.iter().map(|a| format!("{}{a}[{}]", lin.0, lin.1)));
+    if let Some((prefix, unit)) = ang {
+        out.extend(xyz.iter().map(|a| format!("{prefix}{a}[{unit}]")));
+    }
+    true
 }
 
 /// Writes the CSV header line of `columns` as [`Log::write_csv_header`]
