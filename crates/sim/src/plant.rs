@@ -67,6 +67,17 @@ pub enum Integrator {
     /// (linearised) implicit. One dynamics evaluation and one Cholesky
     /// factorisation a step; first order.
     SemiImplicit,
+    /// The two-stage linearly implicit Rosenbrock–W method ROS2 (Verwer,
+    /// Spee, Blom, Hundsdorfer 1999), `γ = 1 − 1/√2` (the smaller of the two roots of `γ² − 2γ + 1/2 = 0` that make it L-stable: the smaller error constant), with the Jacobian `A`
+    /// of the stiff linear part only: the joint spring `K`, the joint
+    /// damping `D`, the motor inertia `B`, the friction slope `F′` and the
+    /// contact stiffness and damping of the planes in contact, with `M(q)`
+    /// frozen at the start of the step; the rigid-body terms (`M(q)`
+    /// changing over the step, Coriolis, gravity) are explicit. Second
+    /// order for any such `A` (a W-method), L-stable on the linearised
+    /// plant. Two dynamics evaluations and one `N×N` Cholesky factorisation
+    /// a step (the motor side is eliminated per joint).
+    Ros2,
 }
 
 impl Integrator {
@@ -75,6 +86,7 @@ impl Integrator {
         match self {
             Integrator::Rk4 => "rk4",
             Integrator::SemiImplicit => "semi_implicit",
+            Integrator::Ros2 => "ros2",
         }
     }
 }
@@ -371,6 +383,7 @@ impl<const N: usize> Plant<N> {
                 }
             }
             Integrator::SemiImplicit => self.semi_implicit(t, tau_m).ok_or(fail(self.step))?,
+            Integrator::Ros2 => self.ros2(t, tau_m).ok_or(fail(self.step))?,
         };
         if !next.is_finite() {
             return Err(SimError::NonFinite {
@@ -459,6 +472,166 @@ impl<const N: usize> Plant<N> {
                     theta: q,
                     theta_dot: qd,
                 })
+            }
+        }
+    }
+
+    /// One step of the Rosenbrock–W method ROS2 (order 2, L-stable for the
+    /// linearised plant), `γ = 1 − 1/√2` (the smaller of the two roots of `γ² − 2γ + 1/2 = 0` that make it L-stable: the smaller error constant), `s = γ h`:
+    ///
+    /// `(I − s A) k₁ = f(t, x)`,
+    /// `(I − s A) k₂ = f(t + h, x + h k₁) − 2 k₁`,
+    /// `x' = x + h (3/2 k₁ + 1/2 k₂)`,
+    ///
+    /// with `f` the full right-hand side of (1)–(2) (`τ_m` held) and `A` the
+    /// Jacobian of its linear part at the start of the step, `M = M(q)`
+    /// frozen: in flexible mode the rows
+    /// `M k_q̇ − s [K (k_θ − k_q) + D (k_θ̇ − k_q̇) − K_c k_q − D_c k_q̇] = M r_q̇`,
+    /// `B k_θ̇ + s [K (k_θ − k_q) + D (k_θ̇ − k_q̇) + F′ k_θ̇] = B r_θ̇`,
+    /// `k_q = r_q + s k_q̇`, `k_θ = r_θ + s k_θ̇`
+    /// (N·m for the first two, per unit time), `K_c = Σ k Jᵥᵀ n nᵀ Jᵥ`,
+    /// `D_c = Σ d Jᵥᵀ n nᵀ Jᵥ` over the planes in contact (world frame `n`),
+    /// `F′` the friction slope at `θ̇`. With `e = r_θ − r_q`, `G = s K + D`,
+    /// `W = B + s F′ + s G` (per joint), eliminating
+    /// `k_θ̇ = (B r_θ̇ − s K e + s G k_q̇) / W` leaves the symmetric positive
+    /// definite `N×N` system
+    /// `(M + s D_c + s² K_c + diag(s G (B + s F′) / W)) k_q̇ =
+    ///  M r_q̇ + s K e + s G (B r_θ̇ − s K e) / W − s K_c r_q`.
+    /// Rigid and reduced mode: `(M̄ + s (F′ + D_c) + s² K_c) k_q̇ =
+    /// M̄ r_q̇ − s K_c r_q`, `M̄ = M + B_mode`.
+    fn ros2(&mut self, t: f64, tau_m: &SVector<f64, N>) -> Option<PlantState<N>> {
+        const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+        let h = self.dt;
+        let s = GAMMA * h;
+        let x = self.state;
+        all_terms(&self.model, &mut self.data, &x.q, &x.qd);
+        let flexible = self.mode == PlantMode::Flexible;
+        let mut m: SMatrix<f64, N, N> = self.data.m;
+        if !flexible {
+            reduced_inertia(&mut m, &self.b_link);
+        }
+        let m0 = m;
+        let mut rhs1 = -self.data.nle;
+        let mut kc = SMatrix::<f64, N, N>::zeros();
+        if self.env.active(t) {
+            let w = self.ee_wrench_from_data(t, &x.qd);
+            rhs1 += self.data.j.transpose() * w;
+            let pos = self.data.o_m_ee.trans;
+            let jv = self.data.j.fixed_rows::<3>(0);
+            let v = jv * x.qd;
+            for pl in &self.env.planes {
+                let pen = pl.penetration(&pos);
+                if pen > 0.0 && pl.stiffness * pen - pl.damping * v.dot(&pl.normal) > 0.0 {
+                    let jn: SVector<f64, N> = jv.transpose() * pl.normal;
+                    let jj = jn * jn.transpose();
+                    kc += jj * pl.stiffness;
+                    m += jj * (s * pl.damping + s * s * pl.stiffness);
+                }
+            }
+        }
+        let p = &self.params;
+        // Per-joint elimination coefficients: flexible (G, W, B + sF′) or
+        // rigid (sF′ on the diagonal).
+        let mut g = SVector::<f64, N>::zeros();
+        let mut w = SVector::<f64, N>::zeros();
+        let slope = SVector::<f64, N>::from_fn(|i, _| {
+            let v = if flexible { x.theta_dot[i] } else { x.qd[i] };
+            if self.friction {
+                p.friction(i, v).1
+            } else {
+                0.0
+            }
+        });
+        for i in 0..N {
+            if flexible {
+                g[i] = s * p.k[i] + p.d[i];
+                w[i] = p.b[i] + s * slope[i] + s * g[i];
+                m[(i, i)] += s * g[i] * (p.b[i] + s * slope[i]) / w[i];
+            } else {
+                m[(i, i)] += s * slope[i];
+            }
+        }
+        let chol = Cholesky::new(&m)?;
+        // Stage 1: f(x), with M r_q̇ = τ_s − nle + τ_ext directly.
+        let (r1, mr1_qd) = if flexible {
+            let tau_s =
+                p.k.component_mul(&(x.theta - x.q)) + p.d.component_mul(&(x.theta_dot - x.qd));
+            let tf = self.friction_torque(&x.theta_dot);
+            let r = PlantState {
+                q: x.qd,
+                qd: SVector::zeros(),
+                theta: x.theta_dot,
+                theta_dot: (tau_m - tf - tau_s).component_div(&p.b),
+            };
+            (r, rhs1 + tau_s)
+        } else {
+            let tf = self.friction_torque(&x.qd);
+            let r = PlantState {
+                q: x.qd,
+                qd: SVector::zeros(),
+                theta: x.qd,
+                theta_dot: SVector::zeros(),
+            };
+            (r, rhs1 + tau_m - tf)
+        };
+        let k1 = self.ros2_solve(&chol, &kc, &g, &w, s, &r1, &mr1_qd);
+        // Stage 2: f(x + h k₁) − 2 k₁.
+        let x2 = x.add_scaled(h, &k1);
+        if !x2.is_finite() {
+            return None;
+        }
+        let f2 = self.derivative(t + h, &x2, tau_m)?;
+        let r2 = f2.add_scaled(-2.0, &k1);
+        let mr2_qd = m0 * r2.qd;
+        let k2 = self.ros2_solve(&chol, &kc, &g, &w, s, &r2, &mr2_qd);
+        let mut next = x.add_scaled(1.5 * h, &k1).add_scaled(0.5 * h, &k2);
+        if !flexible {
+            next.theta = next.q;
+            next.theta_dot = next.qd;
+        }
+        Some(next)
+    }
+
+    /// `k = (I − s A)⁻¹ r` for [`Plant::ros2`], with `m_r_qd = M r_q̇` and
+    /// `chol` the factor of the eliminated `N×N` matrix.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn ros2_solve(
+        &self,
+        chol: &Cholesky<N>,
+        kc: &SMatrix<f64, N, N>,
+        g: &SVector<f64, N>,
+        w: &SVector<f64, N>,
+        s: f64,
+        r: &PlantState<N>,
+        m_r_qd: &SVector<f64, N>,
+    ) -> PlantState<N> {
+        let p = &self.params;
+        let mut rhs = m_r_qd - (kc * r.q) * s;
+        if self.mode == PlantMode::Flexible {
+            let e = r.theta - r.q;
+            let mut br = SVector::<f64, N>::zeros();
+            for i in 0..N {
+                br[i] = p.b[i] * r.theta_dot[i] - s * p.k[i] * e[i];
+                rhs[i] += s * p.k[i] * e[i] + s * g[i] * br[i] / w[i];
+            }
+            chol.solve_in_place(&mut rhs);
+            let kqd = rhs;
+            let kthd = SVector::<f64, N>::from_fn(|i, _| (br[i] + s * g[i] * kqd[i]) / w[i]);
+            PlantState {
+                q: r.q + kqd * s,
+                qd: kqd,
+                theta: r.theta + kthd * s,
+                theta_dot: kthd,
+            }
+        } else {
+            chol.solve_in_place(&mut rhs);
+            let q = r.q + rhs * s;
+            PlantState {
+                q,
+                qd: rhs,
+                theta: q,
+                theta_dot: rhs,
             }
         }
     }

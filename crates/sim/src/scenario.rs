@@ -233,7 +233,7 @@ pub const MAX_NAME_LEN: usize = 200;
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct IntegratorSpec {
-    /// `rk4` (default) or `semi_implicit`.
+    /// `rk4` (default), `semi_implicit` or `ros2`.
     #[serde(default)]
     pub method: Integrator,
     /// Plant rate, Hz.

@@ -29,6 +29,15 @@
 //!   undamped natural frequency (generalised eigenvalues of `(𝕂, 𝕄)`) and
 //!   `c_max = Σ d nᵀ Jᵥ 𝕄_q⁻¹ Jᵥᵀ n` (contact damping over the effective
 //!   mass).
+//! - **ROS2** (Rosenbrock–W, `A` the Jacobian of the joint coupling, the
+//!   friction slope and the planes in contact): applied to the linearised
+//!   plant above with its exact Jacobian the scheme is L-stable, its
+//!   stability function `R(z) = (1 + (1 − 2γ) z + (γ² − 2γ + 1/2) z²) /
+//!   (1 − γ z)²` has `|R| ≤ 1` on the closed left half-plane and `R(∞) → 0`;
+//!   no joint or contact mode bounds the step. What is explicit (the change
+//!   of `M(q)` over a step, Coriolis and the gravity stiffness) is orders of
+//!   magnitude slower, so the bound is `dt_max = ∞` and the default step is
+//!   the torque-loop period.
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 
@@ -177,6 +186,14 @@ pub fn step_bound<const N: usize>(plant: &mut Plant<N>, integrator: Integrator) 
         None => f64::INFINITY,
     };
     match integrator {
+        Integrator::Ros2 => StepBound {
+            dt_max: f64::INFINITY,
+            omega_max,
+            detail: format!(
+                "ROS2 is L-stable on the plant linearised at the initial state (joint coupling, friction and contact implicit); no mode bounds the step (highest undamped joint mode {} Hz)",
+                fmt_number(omega_max / (2.0 * std::f64::consts::PI), 1)
+            ),
+        },
         Integrator::SemiImplicit => {
             let (w, c) = (SAFETY * omega_max, SAFETY * c_max);
             // (w h)² + 2 c h < 4: the positive root h = (−c + √(c² + 4w²)) / w²,

@@ -109,6 +109,36 @@ fn semi_implicit_energy_stays_bounded() {
     );
 }
 
+#[test]
+fn ros2_energy_never_grows_at_the_torque_loop_rate() {
+    // ROS2 is L-stable: on the conservative plant it may only dissipate
+    // (the unresolved joint modes are damped), never gain energy. Bound
+    // asserted at 3 kHz over 10 s: E(t) − E(0) ≤ 1e-6 of the peak kinetic
+    // energy at every check, and the loss |E(t) − E(0)| ≤ 1e-4 of it.
+    let dt = 1.0 / 3000.0;
+    let mut p = conservative_plant(Integrator::Ros2, dt, swinging_start());
+    let e0 = p.energy().total();
+    let tau_m = SVector::<f64, 7>::zeros();
+    let (mut gain, mut loss, mut kin_max) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for k in 1..=30_000u64 {
+        p.advance(&tau_m).expect("step");
+        if k % 3 == 0 {
+            let e = p.energy();
+            gain = gain.max(e.total() - e0);
+            loss = loss.max(e0 - e.total());
+            kin_max = kin_max.max(e.link_kinetic + e.motor_kinetic);
+        }
+    }
+    eprintln!(
+        "ROS2 at 3 kHz: peak kinetic {kin_max:.3} J, max gain {:.3e}, max loss {:.3e} of it",
+        gain / kin_max,
+        loss / kin_max
+    );
+    assert!(kin_max > 1.0, "the arm must actually move ({kin_max} J)");
+    assert!(gain / kin_max < 1e-6, "energy grew by {:e}", gain / kin_max);
+    assert!(loss / kin_max < 1e-4, "energy lost {:e}", loss / kin_max);
+}
+
 fn final_state(integrator: Integrator, rate: f64, seconds: f64) -> PlantState<7> {
     let mut p = conservative_plant(integrator, 1.0 / rate, swinging_start());
     let tau_m = SVector::<f64, 7>::zeros();

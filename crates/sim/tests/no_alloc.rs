@@ -4,19 +4,30 @@
 mod support;
 
 use impedance_control::FrictionCompensation;
-use impedance_sim::{GravityPd, GravityPdFactory, Run, Scenario};
+use impedance_sim::{GravityPd, GravityPdFactory, Integrator, Run, Scenario};
 use support::root;
 
 fn steps_allocate(file: &str, steps: usize) -> u64 {
-    steps_allocate_with(file, steps, None)
+    steps_allocate_with(file, steps, None, None)
 }
 
 /// As [`steps_allocate`], with the torque loop's friction compensation set.
-fn steps_allocate_with(file: &str, steps: usize, comp: Option<FrictionCompensation>) -> u64 {
+/// With `method`, the plant integrates with it at its default step.
+fn steps_allocate_with(
+    file: &str,
+    steps: usize,
+    comp: Option<FrictionCompensation>,
+    method: Option<Integrator>,
+) -> u64 {
     let path = root().join("scenarios/sim").join(file);
     let mut spec = Scenario::load(&path).expect("loads").spec;
     if comp.is_some() {
         spec.plant.friction_compensation = comp;
+    }
+    if let Some(m) = method {
+        spec.integrator.method = m;
+        spec.integrator.rate = None;
+        spec.integrator.dt = None;
     }
     let sc = Scenario::from_spec(spec, &path).expect("builds");
     let mut run = Run::<7, GravityPd<7>>::new::<GravityPdFactory>(&sc).expect("builds");
@@ -57,9 +68,18 @@ fn simulation_steps_do_not_allocate() {
         FrictionCompensation::Observer,
     ] {
         assert_eq!(
-            steps_allocate_with("bench.toml", 10_000, Some(comp)),
+            steps_allocate_with("bench.toml", 10_000, Some(comp), None),
             0,
             "{comp:?}"
+        );
+    }
+    // The linearly implicit ROS2 step at the torque-loop rate, with contact
+    // and wrench profiles, noise, delays and faults.
+    for file in ["bench.toml", "faults.toml", "contact.toml", "wrench.toml"] {
+        assert_eq!(
+            steps_allocate_with(file, 10_000, None, Some(Integrator::Ros2)),
+            0,
+            "{file} with ROS2"
         );
     }
 }

@@ -4,11 +4,20 @@
 mod support;
 
 use impedance_rbd::gravity;
-use impedance_sim::{GravityPd, GravityPdFactory, Run, Scenario};
+use impedance_sim::{GravityPd, GravityPdFactory, Integrator, Run, Scenario};
 use support::root;
 
-fn run(file: &str) -> Run<7, GravityPd<7>> {
-    let sc = Scenario::load(&root().join("scenarios/sim").join(file)).expect("scenario loads");
+/// The scenario's run with the plant integrated by `method` (at the file's
+/// step for its own method, else at the default step of `method`).
+fn run(file: &str, method: Integrator) -> Run<7, GravityPd<7>> {
+    let path = root().join("scenarios/sim").join(file);
+    let mut spec = Scenario::load(&path).expect("scenario loads").spec;
+    if spec.integrator.method != method {
+        spec.integrator.method = method;
+        spec.integrator.rate = None;
+        spec.integrator.dt = None;
+    }
+    let sc = Scenario::from_spec(spec, &path).expect("scenario builds");
     let mut run = Run::<7, GravityPd<7>>::new::<GravityPdFactory>(&sc).expect("scenario builds");
     run.run(&mut |_| {}).expect("run completes");
     run
@@ -16,9 +25,15 @@ fn run(file: &str) -> Run<7, GravityPd<7>> {
 
 #[test]
 fn static_hold_settles_on_the_gravity_deflection() {
+    for method in [Integrator::Rk4, Integrator::Ros2] {
+        static_hold(method);
+    }
+}
+
+fn static_hold(method: Integrator) {
     // Released with relaxed springs (θ = q); the deflection must build up to
     // K⁻¹ g(q) at the configuration where the arm comes to rest.
-    let mut r = run("hold.toml");
+    let mut r = run("hold.toml", method);
     let s = r.sim.plant.state;
     let k = r.sim.plant.params.k;
     let mut data = r.sim.plant.model.make_data();
@@ -27,7 +42,8 @@ fn static_hold_settles_on_the_gravity_deflection() {
     let deflection = s.theta - s.q;
     let err = (deflection - expected).amax();
     eprintln!(
-        "hold: |qd| = {:.2e} rad/s, deflection {:.4e} rad (max), error {err:.2e} rad",
+        "hold ({}): |qd| = {:.2e} rad/s, deflection {:.4e} rad (max), error {err:.2e} rad",
+        method.name(),
         s.qd.amax(),
         expected.amax()
     );
@@ -44,10 +60,16 @@ fn static_hold_settles_on_the_gravity_deflection() {
 
 #[test]
 fn contact_force_matches_the_series_springs() {
+    for method in [Integrator::Rk4, Integrator::Ros2] {
+        contact_force(method);
+    }
+}
+
+fn contact_force(method: Integrator) {
     // Controller stiffness k_c along z in series with the plane k_e: with the
     // setpoint d below the surface, k_c (p − d) + k_e p = 0 at rest, so
     // p = k_c d / (k_c + k_e) and F = k_e p = k_c k_e d / (k_c + k_e).
-    let r = run("contact.toml");
+    let r = run("contact.toml", method);
     let spec = &r.scenario.spec;
     let kc = spec.controller["k_trans"].as_array().expect("k_trans")[2]
         .as_float()
@@ -60,7 +82,8 @@ fn contact_force_matches_the_series_springs() {
     let surface = r.sim.initial.x0.trans.z;
     let penetration = surface - r.sim.truth().x.trans.z;
     eprintln!(
-        "contact: F = {:.4} N (predicted {predicted:.4} N), penetration {:.4e} m (predicted {:.4e} m)",
+        "contact ({}): F = {:.4} N (predicted {predicted:.4} N), penetration {:.4e} m (predicted {:.4e} m)",
+        method.name(),
         f[2],
         penetration,
         predicted / ke

@@ -4,12 +4,12 @@
 
 mod support;
 
-use impedance_sim::{GravityPd, GravityPdFactory, Log, Run};
+use impedance_sim::{GravityPd, GravityPdFactory, Integrator, Log, Run};
 use support::scenario;
 
 /// The same 40 mm move under the same PD law (1 kHz), friction off; the
 /// torque loop runs at 36 kHz so that its sampling does not blur the limit.
-fn text(mode: &str, scale: f64, rate: f64) -> String {
+fn text(mode: &str, scale: f64, rate: f64, method: Integrator) -> String {
     format!(
         r#"
 robot = "../../robots/lwr/lwr.toml"
@@ -21,7 +21,7 @@ damping_scale = {d}
 k_s_scale = {ks}
 friction_scale = 0.0
 [integrator]
-method = "rk4"
+method = "{m}"
 rate = {rate}
 [rates]
 torque = 36000
@@ -40,11 +40,12 @@ channels = ["q"]
 "#,
         d = scale.sqrt(),
         ks = 1.0 / scale.sqrt(),
+        m = method.name(),
     )
 }
 
-fn run(mode: &str, scale: f64, rate: f64) -> Log {
-    let sc = scenario("sp", &text(mode, scale, rate));
+fn run(mode: &str, scale: f64, rate: f64, method: Integrator) -> Log {
+    let sc = scenario("sp", &text(mode, scale, rate, method));
     let mut r = Run::<7, GravityPd<7>>::new::<GravityPdFactory>(&sc).expect("builds");
     r.run(&mut |_| {}).expect("runs");
     r.log
@@ -52,9 +53,18 @@ fn run(mode: &str, scale: f64, rate: f64) -> Log {
 
 #[test]
 fn flexible_plant_approaches_the_reduced_model() {
+    approaches_the_reduced_model(Integrator::Rk4);
+}
+
+#[test]
+fn flexible_plant_approaches_the_reduced_model_with_ros2() {
+    approaches_the_reduced_model(Integrator::Ros2);
+}
+
+fn approaches_the_reduced_model(method: Integrator) {
     // K_S ∝ 1/√K keeps the damping ratio of the torque loop, D ∝ √K keeps
     // that of the joint; the plant rate grows with the stiffest mode.
-    let reduced = run("reduced", 1.0, 36_000.0);
+    let reduced = run("reduced", 1.0, 36_000.0, method);
     let cases = [
         (1.0, 36_000.0),
         (4.0, 36_000.0),
@@ -63,7 +73,7 @@ fn flexible_plant_approaches_the_reduced_model() {
     ];
     let mut errors = Vec::new();
     for (scale, rate) in cases {
-        let flex = run("flexible", scale, rate);
+        let flex = run("flexible", scale, rate, method);
         assert_eq!(flex.rows(), reduced.rows());
         let mut e: f64 = 0.0;
         for r in 0..flex.rows() {
@@ -73,7 +83,10 @@ fn flexible_plant_approaches_the_reduced_model() {
         }
         errors.push(e);
     }
-    eprintln!("max |q_flex − q_reduced| for K × 1, 4, 16, 64: {errors:?}");
+    eprintln!(
+        "{}: max |q_flex − q_reduced| for K × 1, 4, 16, 64: {errors:?}",
+        method.name()
+    );
     // Monotone, and at the rate of the theory: the perturbation parameter
     // is ε ∝ 1/√K, so each ×4 in K should halve the error.
     for w in errors.windows(2) {
