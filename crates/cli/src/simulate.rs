@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use impedance_experiments::reproduce::{reproduce, Options};
 use impedance_sim::dynamic::{bench_sim, DynSimulator};
-use impedance_sim::{robot_dof, LogMode, Scenario};
+use impedance_sim::{robot_dof, Integrator, LogMode, Scenario, ScenarioSpec};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use crate::exit::{bad_input, failure};
@@ -56,6 +56,18 @@ pub struct BenchSimArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Integrate the plant with this method (`rk4`, `semi_implicit`,
+    /// `ros2`) at its default step instead of the scenario's.
+    #[arg(long)]
+    method: Option<Integrator>,
+    /// Instead of timing one run: run independent copies of the scenario on
+    /// one core, then on all cores, and report runs per second and the
+    /// scaling.
+    #[arg(long)]
+    parallel: bool,
+    /// Runs per measurement of `--parallel` (default: twice the cores).
+    #[arg(long)]
+    runs: Option<usize>,
 }
 
 fn bar(total: u64, label: &str) -> ProgressBar {
@@ -181,10 +193,72 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
     Ok(())
 }
 
+/// One complete run of `scenario` (no progress, log kept in memory).
+fn one_run(scenario: &Scenario) -> Result<()> {
+    let mut sim = DynSimulator::new(scenario).map_err(bad_input)?;
+    sim.run(&mut |_| {}).map_err(failure)?;
+    if let Some(e) = sim.non_finite_log() {
+        return Err(failure(e));
+    }
+    Ok(())
+}
+
+/// Wall time of `runs` runs of `scenario` on a pool of `threads` threads, s.
+fn timed_runs(scenario: &Scenario, runs: usize, threads: usize) -> Result<f64> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let start = std::time::Instant::now();
+    pool.install(|| {
+        (0..runs)
+            .into_par_iter()
+            .try_for_each(|_| one_run(scenario))
+    })?;
+    Ok(start.elapsed().as_secs_f64())
+}
+
+/// `bench sim --parallel`: independent runs of the scenario (each its own
+/// simulator; the parallelism is across runs, never inside a step) on one
+/// core and on all cores.
+fn run_bench_parallel(args: &BenchSimArgs) -> Result<()> {
+    let mut scenario = Scenario::load(&args.scenario).map_err(bad_input)?;
+    if let Some(m) = args.method {
+        let mut spec: ScenarioSpec = scenario.spec.clone();
+        spec.integrator.method = m;
+        spec.integrator.rate = None;
+        spec.integrator.dt = None;
+        scenario = Scenario::from_spec(spec, &scenario.file).map_err(bad_input)?;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let runs = args.runs.unwrap_or(2 * cores).max(1);
+    let one = timed_runs(&scenario, runs, 1)?;
+    let all = timed_runs(&scenario, runs, cores)?;
+    let (rps1, rpsn) = (runs as f64 / one, runs as f64 / all);
+    let v = serde_json::json!({
+        "method": scenario.spec.integrator.method.name(),
+        "runs": runs,
+        "cores": cores,
+        "duration_s": scenario.spec.duration,
+        "runs_per_s_1_core": rps1,
+        "runs_per_s_all_cores": rpsn,
+        "scaling": rpsn / rps1,
+    });
+    if args.json {
+        outln!("{v}")?;
+    } else {
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
+    }
+    Ok(())
+}
+
 /// Runs `impedance bench sim`.
 pub fn run_bench_sim(args: &BenchSimArgs) -> Result<()> {
     check_scenario(&args.scenario)?;
-    let b = bench_sim(&args.scenario)?;
+    if args.parallel {
+        return run_bench_parallel(args);
+    }
+    let b = bench_sim(&args.scenario, args.method)?;
     if args.json {
         outln!(
             "{}",
@@ -193,6 +267,15 @@ pub fn run_bench_sim(args: &BenchSimArgs) -> Result<()> {
                 "realtime_factor": b.realtime_factor,
                 "max_q_error_rad": b.max_q_error_rad,
                 "plant_hz": b.plant_hz,
+                "method": b.method,
+                "max_q_error_vs_fine_rk4_rad": b.max_q_error_vs_fine_rk4_rad,
+                "wall_s": b.wall_s,
+                "wall_split_s": {
+                    "plant": b.split.plant_s,
+                    "torque_loop": b.split.torque_loop_s,
+                    "controller": b.split.controller_s,
+                    "logging": b.split.logging_s,
+                },
             })
         )?;
     } else {

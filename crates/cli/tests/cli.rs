@@ -248,3 +248,58 @@ fn bench_dynamics_json_lists_every_algorithm() {
         assert!(ns > 0.0 && ns.is_finite(), "{k}: {}", v["ns"][k]);
     }
 }
+
+#[test]
+fn bench_sim_json_reports_the_method_the_reference_error_and_the_split() {
+    let out = impedance(&["bench", "sim", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for k in [
+        "ns_per_step",
+        "realtime_factor",
+        "max_q_error_rad",
+        "plant_hz",
+    ] {
+        assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{k}: {v}");
+    }
+    assert_eq!(v["method"], "ros2");
+    assert_eq!(v["plant_hz"].as_f64(), Some(3000.0));
+    // RK4 at 36 kHz is an independent reference: ROS2 at 3 kHz stays close.
+    let e = v["max_q_error_vs_fine_rk4_rad"].as_f64().expect("error");
+    assert!(e > 0.0 && e < 1.2e-5, "{e}");
+    for k in ["plant", "torque_loop", "controller", "logging"] {
+        assert!(
+            v["wall_split_s"][k].as_f64().is_some_and(|x| x > 0.0),
+            "{k}: {v}"
+        );
+    }
+    // RK4 on request, at its own default step (9 kHz on this arm).
+    let out = impedance(&["bench", "sim", "--json", "--method", "rk4"]);
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["method"], "rk4");
+    assert_eq!(v["plant_hz"].as_f64(), Some(9000.0));
+    let bad = impedance(&["bench", "sim", "--method", "euler"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("euler"));
+}
+
+#[test]
+fn bench_sim_parallel_reports_runs_per_second_and_scaling() {
+    let out = impedance(&["bench", "sim", "--parallel", "--runs", "2", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["runs"].as_u64(), Some(2));
+    assert!(v["cores"].as_u64().is_some_and(|c| c >= 1));
+    for k in ["runs_per_s_1_core", "runs_per_s_all_cores", "scaling"] {
+        assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{k}: {v}");
+    }
+}

@@ -10,6 +10,7 @@ use impedance_control::dof::MAX_DOF;
 use impedance_control::{AnyController, AnyFactory};
 
 use crate::error::SimError;
+use crate::plant::Integrator;
 use crate::runner::{BenchSim, Log, LogMode, Progress, Run, Summary};
 use crate::scenario::{Scenario, ScenarioSpec};
 
@@ -170,9 +171,9 @@ impl DynSimulator {
 ///
 /// # Errors
 /// As [`crate::bench_sim`].
-pub fn bench_sim(path: &Path) -> Result<BenchSim, SimError> {
+pub fn bench_sim(path: &Path, method: Option<Integrator>) -> Result<BenchSim, SimError> {
     let scenario = Scenario::load(path)?;
     let dof = scenario.dof()?;
-    impedance_control::dof_const!(dof, N => crate::runner::bench_sim::<N, AnyFactory>(path),
+    impedance_control::dof_const!(dof, N => crate::runner::bench_sim::<N, AnyFactory>(path, method),
         otherwise => Err(unsupported(&scenario, dof)))
 }

@@ -53,7 +53,7 @@ pub use plant::{Energy, Integrator, Plant, PlantMode, PlantState};
 pub use robot::{load_robot, robot_dof, Robot, RobotParams};
 pub use runner::{
     bench_sim, default_bench_scenario, run_scenario, run_scenario_file, BenchSim, Log, LogMode,
-    NonFiniteReport, Progress, Run, RunStats, Summary, MAX_LOG_VALUES,
+    NonFiniteReport, Progress, Run, RunStats, Summary, WallSplit, FINE_RK4_RATE, MAX_LOG_VALUES,
 };
 pub use scenario::{Scenario, ScenarioSpec};
 pub use sim::{InitialState, JointReading, Schedule, Simulator, Truth};

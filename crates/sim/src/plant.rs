@@ -91,6 +91,18 @@ impl Integrator {
     }
 }
 
+impl std::str::FromStr for Integrator {
+    type Err = String;
+
+    /// The scenario-file name (`rk4`, `semi_implicit`, `ros2`).
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Integrator::Rk4, Integrator::SemiImplicit, Integrator::Ros2]
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown integrator `{s}`: expected rk4, semi_implicit or ros2"))
+    }
+}
+
 /// State of the plant. In rigid and reduced mode `θ = q`, `θ̇ = q̇`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantState<const N: usize> {

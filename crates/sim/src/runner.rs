@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use crate::error::SimError;
 use crate::faults::{FaultReport, SaturationReport};
+use crate::plant::Integrator;
 use crate::robot::load_robot;
 use crate::scenario::Scenario;
 use crate::sim::Simulator;
@@ -915,6 +916,44 @@ impl<const N: usize, C: Controller<N>> Run<N, C> {
         self.sim.integrate()
     }
 
+    /// [`Run::step`] with the wall time of its parts added to `split`: the
+    /// sensors, torque loop and saturation (`prepare`, `command`), the
+    /// events and the controller, the log row, the plant step. For the
+    /// benchmark; the clock reads cost a few tens of nanoseconds a step.
+    ///
+    /// # Errors
+    /// As [`Run::step`].
+    pub fn step_timed(&mut self, split: &mut WallSplit) -> Result<(), SimError> {
+        let t0 = Instant::now();
+        let mut tau_d = *self.sim.tau_d();
+        let due = self.sim.prepare();
+        let t = self.sim.time();
+        let t1 = Instant::now();
+        if due {
+            self.apply_events(t);
+            self.controller.update(self.sim.input(), &mut self.output);
+            tau_d = self.output.tau_d;
+            if self.output.diagnostics.fallback {
+                self.fallback_cycles += 1;
+                self.first_fallback.get_or_insert(t);
+            }
+        }
+        let t2 = Instant::now();
+        self.sim.command(&tau_d);
+        let t3 = Instant::now();
+        if self.sim.is_controller_tick() {
+            self.record(t);
+        }
+        let t4 = Instant::now();
+        let r = self.sim.integrate();
+        let t5 = Instant::now();
+        split.torque_loop_s += ((t1 - t0) + (t3 - t2)).as_secs_f64();
+        split.controller_s += (t2 - t1).as_secs_f64();
+        split.logging_s += (t4 - t3).as_secs_f64();
+        split.plant_s += (t5 - t4).as_secs_f64();
+        r
+    }
+
     /// Runs to the end, handing the log to `sink` whenever a streaming log
     /// is full (then clearing it); reports progress about a hundred times.
     fn run_with(
@@ -1190,6 +1229,44 @@ pub fn run_scenario_file<const N: usize, F: ControllerFactory<N>>(
     run_scenario::<N, F>(&Scenario::load(path)?, out_dir, progress)
 }
 
+/// Wall time of a run split by part, s (from [`Run::step_timed`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct WallSplit {
+    /// Plant integration, s.
+    pub plant_s: f64,
+    /// Joint sensors, torque loop and saturation, s.
+    pub torque_loop_s: f64,
+    /// Events and the Cartesian controller, s.
+    pub controller_s: f64,
+    /// Log rows, s.
+    pub logging_s: f64,
+}
+
+/// Largest `|q_i − q_ref,i|` over all joints and the rows both logs share,
+/// rad, or an error naming the scenario if `q` is not logged.
+fn max_q_error<const N: usize>(a: &Log, b: &Log, sc: &Scenario) -> Result<f64, SimError> {
+    let cols: Vec<usize> = (1..=N)
+        .filter_map(|i| a.column(&format!("q{i}[rad]")))
+        .collect();
+    if cols.len() != N {
+        return Err(SimError::invalid(
+            &sc.file.display().to_string(),
+            "log.channels",
+            "the bench compares joint positions: log the `q` channel",
+        ));
+    }
+    let mut err: f64 = 0.0;
+    for r in 0..a.rows().min(b.rows()) {
+        for &c in &cols {
+            err = err.max((a.row(r)[c] - b.row(r)[c]).abs());
+        }
+    }
+    Ok(err)
+}
+
+/// Plant rate of the fine reference of `bench sim`: RK4 at 36 kHz, Hz.
+pub const FINE_RK4_RATE: f64 = 36_000.0;
+
 /// The `bench sim` figures.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchSim {
@@ -1206,6 +1283,13 @@ pub struct BenchSim {
     pub plant_hz: f64,
     /// Integrator of the run.
     pub integrator: String,
+    /// Integrator of the run (the same name, the key of `--json`).
+    pub method: String,
+    /// Largest `|q_i − q_ref,i|` over all joints and controller ticks
+    /// against RK4 at [`FINE_RK4_RATE`] (an independent reference), rad.
+    pub max_q_error_vs_fine_rk4_rad: f64,
+    /// Wall time of a second, instrumented run of the scenario by part.
+    pub split: WallSplit,
     /// Simulated time, s.
     pub duration_s: f64,
     /// Wall time of the run, s.
@@ -1217,23 +1301,39 @@ pub fn default_bench_scenario() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/sim/bench.toml")
 }
 
+/// The scenario at `path` with the plant integrated by `method` at `rate`
+/// (the method's default step where `rate` is `None`).
+fn with_method(sc: &Scenario, method: Integrator, rate: Option<f64>) -> Result<Scenario, SimError> {
+    let mut spec = sc.spec.clone();
+    spec.integrator.method = method;
+    spec.integrator.rate = rate;
+    spec.integrator.dt = None;
+    Scenario::from_spec(spec, &sc.file)
+}
+
 /// Times a scenario (by default [`default_bench_scenario`]: the LWR-like arm
-/// for 10 s with setpoint steps, at the default integrator and step) and
-/// compares its joint trajectory with a run at a 4× finer step.
+/// for 10 s with setpoint steps, at the default integrator and step), its
+/// plant integrated by `method` at that method's default step if given;
+/// compares its joint trajectory with a run at a 4× finer step of the same
+/// method and with RK4 at [`FINE_RK4_RATE`]; and times an instrumented
+/// run by part ([`WallSplit`]).
 ///
 /// # Errors
 /// Any error of loading or running the scenario.
 pub fn bench_sim<const N: usize, F: ControllerFactory<N>>(
     scenario: &Path,
+    method: Option<Integrator>,
 ) -> Result<BenchSim, SimError> {
-    let sc = Scenario::load(scenario)?;
+    let mut sc = Scenario::load(scenario)?;
+    if let Some(m) = method {
+        sc = with_method(&sc, m, None)?;
+    }
     // Plant step alone, from the initial state under the initial torque.
     let mut run = Run::<N, F::Controller>::new::<F>(&sc)?;
     let rate = 1.0 / run.sim.plant.dt;
-    let mut fine_spec = sc.spec.clone();
-    fine_spec.integrator.rate = Some(4.0 * rate);
-    fine_spec.integrator.dt = None;
-    let fine_sc = Scenario::from_spec(fine_spec, &sc.file)?;
+    let integrator = run.sim.plant.integrator;
+    let fine_sc = with_method(&sc, integrator, Some(4.0 * rate))?;
+    let rk4_sc = with_method(&sc, Integrator::Rk4, Some(FINE_RK4_RATE))?;
     let ns_per_step = {
         let mut plant = run.sim.plant.clone();
         let tau_m = *run.sim.tau_m();
@@ -1253,34 +1353,35 @@ pub fn bench_sim<const N: usize, F: ControllerFactory<N>>(
         samples[samples.len() / 2]
     };
     let wall = run.run(&mut |_| {})?;
-    let mut fine = Run::<N, F::Controller>::new::<F>(&fine_sc)?;
-    fine.run(&mut |_| {})?;
-    if let Some(e) = run.non_finite_log().or_else(|| fine.non_finite_log()) {
-        return Err(e);
-    }
-    let (a, b) = (&run.log, &fine.log);
-    let cols: Vec<usize> = (1..=N)
-        .filter_map(|i| a.column(&format!("q{i}[rad]")))
-        .collect();
-    if cols.len() != N {
-        return Err(SimError::invalid(
-            &sc.file.display().to_string(),
-            "log.channels",
-            "the bench compares joint positions: log the `q` channel",
-        ));
-    }
-    let mut err: f64 = 0.0;
-    for r in 0..a.rows().min(b.rows()) {
-        for &c in &cols {
-            err = err.max((a.row(r)[c] - b.row(r)[c]).abs());
+    let mut split = WallSplit::default();
+    {
+        let mut timed = Run::<N, F::Controller>::new::<F>(&sc)?;
+        while !timed.sim.done() {
+            timed.step_timed(&mut split)?;
         }
     }
+    let mut fine = Run::<N, F::Controller>::new::<F>(&fine_sc)?;
+    fine.run(&mut |_| {})?;
+    let mut rk4 = Run::<N, F::Controller>::new::<F>(&rk4_sc)?;
+    rk4.run(&mut |_| {})?;
+    if let Some(e) = run
+        .non_finite_log()
+        .or_else(|| fine.non_finite_log())
+        .or_else(|| rk4.non_finite_log())
+    {
+        return Err(e);
+    }
+    let err = max_q_error::<N>(&run.log, &fine.log, &sc)?;
+    let err_rk4 = max_q_error::<N>(&run.log, &rk4.log, &sc)?;
     Ok(BenchSim {
         ns_per_step,
         realtime_factor: run.sim.time() / wall,
         max_q_error_rad: err,
         plant_hz: rate,
-        integrator: run.sim.plant.integrator.name().into(),
+        integrator: integrator.name().into(),
+        method: integrator.name().into(),
+        max_q_error_vs_fine_rk4_rad: err_rk4,
+        split,
         duration_s: run.sim.time(),
         wall_s: wall,
     })
