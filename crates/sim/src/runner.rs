@@ -544,7 +544,10 @@ pub struct Summary {
     /// What set the plant step: `integrator.rate`, `integrator.dt`, or
     /// `stability bound` (the default, see [`crate::scenario`]).
     pub step_from: String,
-    /// Largest stable step by the bound of [`crate::stability`], s.
+    /// Largest stable step by the bound of [`crate::stability`], s;
+    /// infinite where no mode bounds the step (ROS2), and then absent from
+    /// `summary.json` (JSON has no infinity).
+    #[serde(skip_serializing_if = "is_unbounded")]
     pub dt_max: f64,
     /// Highest undamped joint mode at the initial state, Hz.
     pub highest_mode_hz: f64,
@@ -1262,6 +1265,11 @@ fn max_q_error<const N: usize>(a: &Log, b: &Log, sc: &Scenario) -> Result<f64, S
         }
     }
     Ok(err)
+}
+
+/// Whether a step bound is infinite (no mode bounds the step).
+fn is_unbounded(x: &f64) -> bool {
+    x.is_infinite()
 }
 
 /// Plant rate of the fine reference of `bench sim`: RK4 at 36 kHz, Hz.
