@@ -4,11 +4,21 @@
 mod support;
 
 use impedance_control::FrictionCompensation;
-use impedance_sim::{GravityPd, GravityPdFactory, Integrator, Run, Scenario};
+use impedance_sim::{GravityPd, GravityPdFactory, Integrator, PlantMode, Run, Scenario};
 use support::root;
 
 fn steps_allocate(file: &str, steps: usize) -> u64 {
     steps_allocate_with(file, steps, None, None)
+}
+
+/// As [`steps_allocate_with`] with `method`, in plant mode `mode`.
+fn steps_allocate_in(file: &str, steps: usize, method: Integrator, mode: PlantMode) -> u64 {
+    steps_allocate_spec(file, steps, |spec| {
+        spec.integrator.method = method;
+        spec.integrator.rate = None;
+        spec.integrator.dt = None;
+        spec.plant.mode = mode;
+    })
 }
 
 /// As [`steps_allocate`], with the torque loop's friction compensation set.
@@ -19,16 +29,27 @@ fn steps_allocate_with(
     comp: Option<FrictionCompensation>,
     method: Option<Integrator>,
 ) -> u64 {
+    steps_allocate_spec(file, steps, |spec| {
+        if comp.is_some() {
+            spec.plant.friction_compensation = comp;
+        }
+        if let Some(m) = method {
+            spec.integrator.method = m;
+            spec.integrator.rate = None;
+            spec.integrator.dt = None;
+        }
+    })
+}
+
+/// Allocations in `steps` simulation steps of `file` changed by `change`.
+fn steps_allocate_spec(
+    file: &str,
+    steps: usize,
+    change: impl FnOnce(&mut impedance_sim::ScenarioSpec),
+) -> u64 {
     let path = root().join("scenarios/sim").join(file);
     let mut spec = Scenario::load(&path).expect("loads").spec;
-    if comp.is_some() {
-        spec.plant.friction_compensation = comp;
-    }
-    if let Some(m) = method {
-        spec.integrator.method = m;
-        spec.integrator.rate = None;
-        spec.integrator.dt = None;
-    }
+    change(&mut spec);
     let sc = Scenario::from_spec(spec, &path).expect("builds");
     let mut run = Run::<7, GravityPd<7>>::new::<GravityPdFactory>(&sc).expect("builds");
     // Warm up past the first controller ticks.
@@ -80,6 +101,14 @@ fn simulation_steps_do_not_allocate() {
             steps_allocate_with(file, 10_000, None, Some(Integrator::Ros2)),
             0,
             "{file} with ROS2"
+        );
+    }
+    // ROS2 on the rigid and the reduced model (no motor states).
+    for mode in [PlantMode::Rigid, PlantMode::Reduced] {
+        assert_eq!(
+            steps_allocate_in("bench.toml", 10_000, Integrator::Ros2, mode),
+            0,
+            "ROS2 in {mode:?} mode"
         );
     }
 }
