@@ -9,9 +9,9 @@ use impedance_sim::{PlantMode, Robot, Scenario};
 use nalgebra::SVector;
 
 use super::eigen::{mode_ratios_both, scaled_joint_params, start, xi_of_axis};
-use super::measure::step_run;
+use super::measure::{step_run, StepRun};
 use super::output::Outputs;
-use super::run::{execute, load, variant, RunSpec, Variant};
+use super::run::{execute, load, variant, RunResult, RunSpec, Variant};
 use super::{figures, run_error, Options, ReproduceError, AXES};
 use crate::analysis::{cartesian_mode_ratios, Plant};
 use crate::metrics::{overshoot_from_xi, JointStiffnessSweepPoint, SweepPoint};
@@ -71,6 +71,23 @@ fn sweep_scenarios(base: &Scenario) -> Result<Vec<(&'static str, f64, Scenario)>
     Ok(jobs)
 }
 
+/// Runs one frictionless sweep scenario and measures its steps.
+fn run_steps(
+    sc: Scenario,
+    progress: &(dyn Fn(&str, f64) + Sync),
+) -> Result<(RunResult, StepRun), ReproduceError> {
+    let spec = RunSpec {
+        name: sc.name.clone(),
+        experiment: "sweep".into(),
+        scenario: sc,
+        variant: Variant::Frictionless,
+        single: None,
+    };
+    let r = execute(spec, progress)?;
+    let run = step_run(&r)?;
+    Ok((r, run))
+}
+
 /// Runs one sweep scenario and compares, per stepped axis, the requested ξ
 /// with the ξ of the step response and of the linearised closed loop.
 fn sweep_points(
@@ -81,15 +98,7 @@ fn sweep_points(
     q0: &SVector<f64, 7>,
     progress: &(dyn Fn(&str, f64) + Sync),
 ) -> Result<Vec<SweepPoint>, ReproduceError> {
-    let spec = RunSpec {
-        name: sc.name.clone(),
-        experiment: "sweep".into(),
-        scenario: sc,
-        variant: Variant::Frictionless,
-        single: None,
-    };
-    let r = execute(spec, progress)?;
-    let run = step_run(&r)?;
+    let (r, run) = run_steps(sc, progress)?;
     let (rigid, flex) =
         mode_ratios_both(robot, &run.cfg, q0).map_err(|m| run_error(&r.spec.name, m))?;
     Ok(run
@@ -231,15 +240,7 @@ fn joint_sweep_points(
     q0: &SVector<f64, 7>,
     progress: &(dyn Fn(&str, f64) + Sync),
 ) -> Result<Vec<JointStiffnessSweepPoint>, ReproduceError> {
-    let spec = RunSpec {
-        name: sc.name.clone(),
-        experiment: "sweep".into(),
-        scenario: sc,
-        variant: Variant::Frictionless,
-        single: None,
-    };
-    let r = execute(spec, progress)?;
-    let run = step_run(&r)?;
+    let (r, run) = run_steps(sc, progress)?;
     let err = |m: String| run_error(&r.spec.name, m);
     let (params, plant) = match scale {
         Some(s) => (
